@@ -1,0 +1,168 @@
+"""Obstacles as batched arrays: spheres, planes and capsules (what perception hands the controller)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from pliant._validate import as_array
+from pliant.errors import ShapeError
+
+FloatArray = NDArray[np.float64]
+
+#: Influence distance of the workbench plane [m] (spec Sec. 11: at rho it biases the goal by 2-17 mm).
+WORKBENCH_INFLUENCE = 0.10
+
+
+def _rows(value: ArrayLike | None, width: int | None, name: str) -> FloatArray:
+    if value is None:
+        return np.zeros((0, width) if width else (0,))
+    shape: tuple[int | None, ...] = (None, width) if width else (None,)
+    return as_array(value, shape, name, finite=False)
+
+
+@dataclass(frozen=True, slots=True)
+class Obstacles:
+    """A set of obstacles at one instant, stored as arrays (no per-obstacle objects).
+
+    Rows may contain NaN/inf (a faulty sensor); :meth:`sanitized` drops them and counts them, and the
+    avoidance layer calls it before any distance is computed. Shapes are always validated.
+
+    Attributes:
+        sphere_centers: Sphere centres, world frame [m], shape (N, 3).
+        sphere_radii: Sphere radii [m], shape (N,).
+        sphere_velocities: Sphere centre velocities [m/s], shape (N, 3) (zeros when unknown).
+        plane_points: A point on each plane [m], shape (P, 3).
+        plane_normals: Unit normals pointing into free space, shape (P, 3).
+        plane_influence: Influence distance of each plane [m], shape (P,); NaN means "use rho".
+        capsule_A: First endpoints of obstacle capsules (e.g. human limbs) [m], shape (K, 3).
+        capsule_B: Second endpoints [m], shape (K, 3).
+        capsule_radii: Radii [m], shape (K,).
+        timestamp: Time of the observation [s].
+    """
+
+    sphere_centers: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
+    sphere_radii: FloatArray = field(default_factory=lambda: np.zeros(0))
+    sphere_velocities: FloatArray | None = None
+    plane_points: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
+    plane_normals: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
+    plane_influence: FloatArray | None = None
+    capsule_A: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
+    capsule_B: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
+    capsule_radii: FloatArray = field(default_factory=lambda: np.zeros(0))
+    timestamp: float = 0.0
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "sphere_centers", _rows(self.sphere_centers, 3, "sphere_centers"))
+        n = self.sphere_centers.shape[0]
+        set_(self, "sphere_radii", _rows(self.sphere_radii, None, "sphere_radii"))
+        if self.sphere_velocities is None:
+            set_(self, "sphere_velocities", np.zeros((n, 3)))
+        else:
+            set_(self, "sphere_velocities", _rows(self.sphere_velocities, 3, "sphere_velocities"))
+        set_(self, "plane_points", _rows(self.plane_points, 3, "plane_points"))
+        set_(self, "plane_normals", _rows(self.plane_normals, 3, "plane_normals"))
+        p = self.plane_points.shape[0]
+        if self.plane_influence is None:
+            set_(self, "plane_influence", np.full(p, np.nan))
+        else:
+            set_(self, "plane_influence", _rows(self.plane_influence, None, "plane_influence"))
+        set_(self, "capsule_A", _rows(self.capsule_A, 3, "capsule_A"))
+        set_(self, "capsule_B", _rows(self.capsule_B, 3, "capsule_B"))
+        set_(self, "capsule_radii", _rows(self.capsule_radii, None, "capsule_radii"))
+        k = self.capsule_A.shape[0]
+        _same("sphere", n, sphere_radii=self.sphere_radii, sphere_velocities=self.sphere_velocities)
+        _same("plane", p, plane_normals=self.plane_normals, plane_influence=self.plane_influence)
+        _same("capsule", k, capsule_B=self.capsule_B, capsule_radii=self.capsule_radii)
+
+    # -- constructors ---------------------------------------------------------------------------
+    @classmethod
+    def none(cls) -> Obstacles:
+        """No obstacles at all."""
+        return cls()
+
+    @classmethod
+    def workbench(cls, height: float = 0.0, influence: float = WORKBENCH_INFLUENCE) -> Obstacles:
+        """Only the workbench plane ``z = height`` with normal +z and its own influence distance [m]."""
+        return cls(
+            plane_points=[[0.0, 0.0, height]], plane_normals=[[0.0, 0.0, 1.0]], plane_influence=[influence]
+        )
+
+    def with_spheres(
+        self, centers: ArrayLike, radii: ArrayLike, velocities: ArrayLike | None = None
+    ) -> Obstacles:
+        """A copy with the sphere set replaced (centres [m] (N, 3), radii [m] (N,), velocities [m/s])."""
+        return replace(self, sphere_centers=centers, sphere_radii=radii, sphere_velocities=velocities)
+
+    # -- properties -----------------------------------------------------------------------------
+    @property
+    def n_spheres(self) -> int:
+        return int(self.sphere_centers.shape[0])
+
+    @property
+    def n_planes(self) -> int:
+        return int(self.plane_points.shape[0])
+
+    @property
+    def n_capsules(self) -> int:
+        return int(self.capsule_A.shape[0])
+
+    @property
+    def count(self) -> int:
+        """Total number of obstacle rows (spheres + planes + capsules)."""
+        return self.n_spheres + self.n_planes + self.n_capsules
+
+    def sanitized(self) -> tuple[Obstacles, int]:
+        """Drop every row with a non-finite value or a negative radius; return (clean copy, dropped count).
+
+        Plane normals are re-normalised; a plane with a (near) zero normal is dropped. A NaN plane
+        influence is kept (it means "use rho").
+        """
+        s_ok = (
+            np.isfinite(self.sphere_centers).all(axis=1)
+            & np.isfinite(self.sphere_radii)
+            & (self.sphere_radii >= 0.0)
+            & np.isfinite(self.sphere_velocities).all(axis=1)
+        )
+        nrm = np.linalg.norm(self.plane_normals, axis=1) if self.n_planes else np.zeros(0)
+        infl = self.plane_influence
+        assert infl is not None
+        p_ok = (
+            np.isfinite(self.plane_points).all(axis=1)
+            & np.isfinite(nrm)
+            & (nrm > 1e-9)
+            & ~np.isinf(infl)
+            & ~(infl <= 0.0)
+        )
+        c_ok = (
+            np.isfinite(self.capsule_A).all(axis=1)
+            & np.isfinite(self.capsule_B).all(axis=1)
+            & np.isfinite(self.capsule_radii)
+            & (self.capsule_radii >= 0.0)
+        )
+        dropped = int((~s_ok).sum() + (~p_ok).sum() + (~c_ok).sum())
+        if dropped == 0 and np.allclose(nrm, 1.0):
+            return self, 0
+        assert self.sphere_velocities is not None
+        clean = Obstacles(
+            sphere_centers=self.sphere_centers[s_ok],
+            sphere_radii=self.sphere_radii[s_ok],
+            sphere_velocities=self.sphere_velocities[s_ok],
+            plane_points=self.plane_points[p_ok],
+            plane_normals=self.plane_normals[p_ok] / nrm[p_ok, None],
+            plane_influence=infl[p_ok],
+            capsule_A=self.capsule_A[c_ok],
+            capsule_B=self.capsule_B[c_ok],
+            capsule_radii=self.capsule_radii[c_ok],
+            timestamp=self.timestamp,
+        )
+        return clean, dropped
+
+
+def _same(kind: str, n: int, **arrays: FloatArray | None) -> None:
+    for name, arr in arrays.items():
+        if arr is not None and arr.shape[0] != n:
+            raise ShapeError(f"{name}: expected {n} rows (one per {kind}), got {arr.shape[0]}")

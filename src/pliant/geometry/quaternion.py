@@ -1,0 +1,337 @@
+"""Unit quaternions ``[w, x, y, z]`` (Hamilton product) and rotation-vector Jacobians (spec §0).
+
+Two flavours of every per-tick operation:
+
+* ``*_nb`` functions are numba kernels on single ``(4,)``/``(3,)`` float64 arrays. They are cheap from
+  Python (~0.3 µs dispatch) and can be called from other ``@njit`` code (the DMP and controller kernels).
+* The plain names (``quat_mul``, ``quat_log``, ...) are numpy functions that broadcast over leading
+  axes ``(..., 4)``; use them for demonstrations, logs and tests.
+
+Conventions (spec §0): ``log`` first forces ``w >= 0`` (shortest rotation), so ``2 log(Q)`` is the rotation
+vector ``θ k`` with ``θ ∈ [0, π]``; ``exp(r) = [cos‖r‖, sin‖r‖ r/‖r‖]``; the orientation error is
+``e = 2 log(Q1 ⊗ Q̄2)``; angular velocity is in the base frame, ``Q̇ = ½ [0, ω] ⊗ Q``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+
+from pliant.errors import QuaternionError, ShapeError
+
+F64 = NDArray[np.float64]
+
+# Below these angles the closed forms lose digits to cancellation; the series are exact to ~1e-18 there.
+_SMALL_A = 1e-6
+_SMALL_BC = 1e-2
+
+
+# ---------------------------------------------------------------------------------------------------------
+# numba kernels on single quaternions / vectors
+# ---------------------------------------------------------------------------------------------------------
+@njit(cache=True)
+def quat_mul_nb(a: F64, b: F64) -> F64:
+    """Hamilton product ``a ⊗ b`` of two ``(4,)`` quaternions."""
+    out = np.empty(4)
+    out[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3]
+    out[1] = a[0] * b[1] + a[1] * b[0] + a[2] * b[3] - a[3] * b[2]
+    out[2] = a[0] * b[2] - a[1] * b[3] + a[2] * b[0] + a[3] * b[1]
+    out[3] = a[0] * b[3] + a[1] * b[2] - a[2] * b[1] + a[3] * b[0]
+    return out
+
+
+@njit(cache=True)
+def quat_log_nb(q: F64) -> F64:
+    """``log(Q)`` with the shortest-path sign (``‖log‖ = θ/2``); ``(3,)``."""
+    s = 1.0 if q[0] >= 0.0 else -1.0
+    w = s * q[0]
+    n = math.sqrt(q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    # atan2(n, w)/n -> 1/w as n -> 0; the first-order form keeps the map continuous (no 1e-12 cut-off jump).
+    f = math.atan2(n, w) / n if n > 1e-12 else 1.0 / w
+    out = np.empty(3)
+    out[0] = s * f * q[1]
+    out[1] = s * f * q[2]
+    out[2] = s * f * q[3]
+    return out
+
+
+@njit(cache=True)
+def quat_exp_nb(r: F64) -> F64:
+    """``exp(r) = [cos‖r‖, sin‖r‖ r/‖r‖]`` for ``r ∈ R³``; ``(4,)``."""
+    phi = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+    if phi < 1e-4:
+        p2 = phi * phi
+        sinc = 1.0 - p2 / 6.0 + p2 * p2 / 120.0
+    else:
+        sinc = math.sin(phi) / phi
+    out = np.empty(4)
+    out[0] = math.cos(phi)
+    out[1] = sinc * r[0]
+    out[2] = sinc * r[1]
+    out[3] = sinc * r[2]
+    return out
+
+
+@njit(cache=True)
+def quat_error_nb(q1: F64, q2: F64) -> F64:
+    """Orientation error ``2 log(Q1 ⊗ Q̄2)`` (rotation vector, rad); invariant to the sign of either input."""
+    c = np.empty(4)
+    c[0] = q2[0]
+    c[1] = -q2[1]
+    c[2] = -q2[2]
+    c[3] = -q2[3]
+    return 2.0 * quat_log_nb(quat_mul_nb(q1, c))
+
+
+@njit(cache=True)
+def _jr_coeffs(th: float) -> tuple[float, float, float, float, float]:
+    """Coefficients a, b, c, a'/θ, b'/θ of J_r, J_r⁻¹ and J̇_r (spec §0) with small-angle series."""
+    t2 = th * th
+    if th < _SMALL_A:
+        a = 0.5 - t2 / 24.0
+    else:
+        s = math.sin(0.5 * th)
+        a = 2.0 * s * s / t2  # (1 - cos θ)/θ² without cancellation
+    if th < _SMALL_BC:
+        b = 1.0 / 6.0 - t2 / 120.0 + t2 * t2 / 5040.0
+        c = 1.0 / 12.0 + t2 / 720.0 + t2 * t2 / 30240.0
+        ap = -1.0 / 12.0 + t2 / 180.0
+        bp = -1.0 / 60.0 + t2 / 1260.0
+    else:
+        st, ct = math.sin(th), math.cos(th)
+        b = (th - st) / (t2 * th)
+        c = 1.0 / t2 - math.cos(0.5 * th) / (2.0 * th * math.sin(0.5 * th))
+        ap = (th * st - 2.0 * (1.0 - ct)) / (t2 * t2)
+        bp = ((1.0 - ct) * th - 3.0 * (th - st)) / (t2 * t2 * th)
+    return a, b, c, ap, bp
+
+
+@njit(cache=True)
+def _skew(v: F64) -> F64:
+    s = np.zeros((3, 3))
+    s[0, 1] = -v[2]
+    s[0, 2] = v[1]
+    s[1, 0] = v[2]
+    s[1, 2] = -v[0]
+    s[2, 0] = -v[1]
+    s[2, 1] = v[0]
+    return s
+
+
+@njit(cache=True)
+def jr_nb(e: F64) -> F64:
+    """``J_r(e) = I − a S(e) + b S(e)²`` (spec §0); maps ``−ė`` to ω for ``Q = exp(−½e) ⊗ Q_g``."""
+    a, b, _, _, _ = _jr_coeffs(math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]))
+    s = _skew(e)
+    return np.eye(3) - a * s + b * (s @ s)
+
+
+@njit(cache=True)
+def jr_inv_nb(e: F64) -> F64:
+    """``J_r(e)⁻¹ = I + ½ S(e) + c S(e)²`` (spec §0); singular only at ‖e‖ = 2π."""
+    _, _, c, _, _ = _jr_coeffs(math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]))
+    s = _skew(e)
+    return np.eye(3) + 0.5 * s + c * (s @ s)
+
+
+@njit(cache=True)
+def jr_dot_nb(e: F64, de: F64) -> F64:
+    """Time derivative ``J̇_r(e, ė)`` (spec §0), written with ``θ̇ θ = eᵀė`` so that θ = 0 is regular."""
+    a, b, _, ap, bp = _jr_coeffs(math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]))
+    ede = e[0] * de[0] + e[1] * de[1] + e[2] * de[2]
+    s = _skew(e)
+    sd = _skew(de)
+    return -ap * ede * s - a * sd + bp * ede * (s @ s) + b * (sd @ s + s @ sd)
+
+
+@njit(cache=True)
+def quat_to_rotmat_nb(q: F64) -> F64:
+    """Rotation matrix of a unit quaternion; ``(3, 3)``."""
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    r = np.empty((3, 3))
+    r[0, 0] = 1.0 - 2.0 * (y * y + z * z)
+    r[0, 1] = 2.0 * (x * y - w * z)
+    r[0, 2] = 2.0 * (x * z + w * y)
+    r[1, 0] = 2.0 * (x * y + w * z)
+    r[1, 1] = 1.0 - 2.0 * (x * x + z * z)
+    r[1, 2] = 2.0 * (y * z - w * x)
+    r[2, 0] = 2.0 * (x * z - w * y)
+    r[2, 1] = 2.0 * (y * z + w * x)
+    r[2, 2] = 1.0 - 2.0 * (x * x + y * y)
+    return r
+
+
+# ---------------------------------------------------------------------------------------------------------
+# numpy functions, broadcasting over leading axes
+# ---------------------------------------------------------------------------------------------------------
+def _as_quat(q: ArrayLike, name: str = "quaternion") -> F64:
+    arr = np.asarray(q, dtype=np.float64)
+    if arr.ndim == 0 or arr.shape[-1] != 4:
+        raise ShapeError(f"{name}: expected shape (..., 4) in [w, x, y, z] order, got {arr.shape}")
+    return arr
+
+
+def _as_vec3(v: ArrayLike, name: str) -> F64:
+    arr = np.asarray(v, dtype=np.float64)
+    if arr.ndim == 0 or arr.shape[-1] != 3:
+        raise ShapeError(f"{name}: expected shape (..., 3), got {arr.shape}")
+    return arr
+
+
+def quat_normalize(q: ArrayLike, tol: float | None = None) -> F64:
+    """Normalise quaternions; with ``tol``, raise :class:`QuaternionError` if ``|‖q‖ − 1| > tol``."""
+    arr = _as_quat(q)
+    n = np.linalg.norm(arr, axis=-1, keepdims=True)
+    if not np.all(np.isfinite(n)) or np.any(n < 1e-12):
+        raise QuaternionError("quaternion: expected finite, non-zero quaternions")
+    if tol is not None:
+        dev = float(np.max(np.abs(n - 1.0)))
+        if dev > tol:
+            raise QuaternionError(f"quaternion: expected unit norm within {tol:g}, got a deviation of {dev:.3g}")
+    return arr / n
+
+
+def quat_conj(q: ArrayLike) -> F64:
+    """Conjugate ``Q̄ = [w, −x, −y, −z]``."""
+    arr = _as_quat(q)
+    return arr * np.array([1.0, -1.0, -1.0, -1.0])
+
+
+def quat_mul(a: ArrayLike, b: ArrayLike) -> F64:
+    """Hamilton product ``a ⊗ b`` (broadcasting)."""
+    qa, qb = _as_quat(a, "a"), _as_quat(b, "b")
+    w1, x1, y1, z1 = np.moveaxis(qa, -1, 0)
+    w2, x2, y2, z2 = np.moveaxis(qb, -1, 0)
+    return np.stack(
+        (
+            w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2,
+            w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2,
+            w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2,
+            w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2,
+        ),
+        axis=-1,
+    )
+
+
+def quat_log(q: ArrayLike) -> F64:
+    """``log(Q)`` with the shortest-path sign (spec §0); ``(..., 3)``, norm θ/2."""
+    arr = _as_quat(q)
+    arr = np.where(arr[..., :1] < 0.0, -arr, arr)
+    w = arr[..., 0]
+    v = arr[..., 1:]
+    n = np.linalg.norm(v, axis=-1)
+    safe = n > 1e-12
+    f = np.where(safe, np.arctan2(n, w) / np.where(safe, n, 1.0), 1.0 / np.where(safe, 1.0, w))
+    return f[..., None] * v
+
+
+def quat_exp(r: ArrayLike) -> F64:
+    """``exp(r) = [cos‖r‖, sin‖r‖ r/‖r‖]`` (spec §0); ``(..., 4)``."""
+    v = _as_vec3(r, "r")
+    phi = np.linalg.norm(v, axis=-1)
+    small = phi < 1e-4
+    sinc = np.where(small, 1.0 - phi**2 / 6.0 + phi**4 / 120.0, np.sin(phi) / np.where(small, 1.0, phi))
+    return np.concatenate((np.cos(phi)[..., None], sinc[..., None] * v), axis=-1)
+
+
+def quat_error(q1: ArrayLike, q2: ArrayLike) -> F64:
+    """Orientation error ``2 log(Q1 ⊗ Q̄2)`` [rad]; ``Q`` and ``−Q`` give the same error."""
+    return 2.0 * quat_log(quat_mul(q1, quat_conj(q2)))
+
+
+def quat_to_rotmat(q: ArrayLike) -> F64:
+    """Rotation matrices ``(..., 3, 3)`` of unit quaternions."""
+    arr = _as_quat(q)
+    w, x, y, z = np.moveaxis(arr, -1, 0)
+    r = np.empty((*arr.shape[:-1], 3, 3))
+    r[..., 0, 0] = 1 - 2 * (y * y + z * z)
+    r[..., 0, 1] = 2 * (x * y - w * z)
+    r[..., 0, 2] = 2 * (x * z + w * y)
+    r[..., 1, 0] = 2 * (x * y + w * z)
+    r[..., 1, 1] = 1 - 2 * (x * x + z * z)
+    r[..., 1, 2] = 2 * (y * z - w * x)
+    r[..., 2, 0] = 2 * (x * z - w * y)
+    r[..., 2, 1] = 2 * (y * z + w * x)
+    r[..., 2, 2] = 1 - 2 * (x * x + y * y)
+    return r
+
+
+def rotmat_to_quat(rot: ArrayLike) -> F64:
+    """Unit quaternion (``w ≥ 0``) of rotation matrices ``(..., 3, 3)`` (Shepperd's method)."""
+    m = np.asarray(rot, dtype=np.float64)
+    if m.ndim < 2 or m.shape[-2:] != (3, 3):
+        raise ShapeError(f"rot: expected shape (..., 3, 3), got {m.shape}")
+    tr = m[..., 0, 0] + m[..., 1, 1] + m[..., 2, 2]
+    # Four candidate formulas; pick per matrix the one with the largest (best conditioned) pivot.
+    cands = np.stack(
+        (
+            np.stack((1 + tr, m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]), -1),
+            np.stack((m[..., 2, 1] - m[..., 1, 2], 1 + 2 * m[..., 0, 0] - tr, m[..., 0, 1] + m[..., 1, 0],
+                      m[..., 0, 2] + m[..., 2, 0]), -1),
+            np.stack((m[..., 0, 2] - m[..., 2, 0], m[..., 0, 1] + m[..., 1, 0], 1 + 2 * m[..., 1, 1] - tr,
+                      m[..., 1, 2] + m[..., 2, 1]), -1),
+            np.stack((m[..., 1, 0] - m[..., 0, 1], m[..., 0, 2] + m[..., 2, 0], m[..., 1, 2] + m[..., 2, 1],
+                      1 + 2 * m[..., 2, 2] - tr), -1),
+        ),
+        axis=-2,
+    )  # fmt: skip
+    pivots = np.stack((1 + tr, 1 + 2 * m[..., 0, 0] - tr, 1 + 2 * m[..., 1, 1] - tr, 1 + 2 * m[..., 2, 2] - tr), -1)
+    k = np.argmax(pivots, axis=-1)
+    q = np.take_along_axis(cands, k[..., None, None], axis=-2)[..., 0, :]
+    q = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return np.where(q[..., :1] < 0.0, -q, q)
+
+
+def make_continuous(quats: ArrayLike) -> F64:
+    """Flip signs along a sequence ``(K, 4)`` so that consecutive quaternions have ``Q_kᵀQ_{k−1} ≥ 0``."""
+    arr = _as_quat(quats, "quats")
+    if arr.ndim != 2:
+        raise ShapeError(f"quats: expected a sequence of shape (K, 4), got {arr.shape}")
+    if len(arr) < 2:
+        return arr.copy()
+    dots = np.sum(arr[1:] * arr[:-1], axis=-1)
+    signs = np.concatenate(([1.0], np.cumprod(np.where(dots < 0.0, -1.0, 1.0))))
+    return arr * signs[:, None]
+
+
+def slerp(q0: ArrayLike, q1: ArrayLike, s: ArrayLike) -> F64:
+    """Shortest-path spherical interpolation ``Q0 ⊗ exp(s log(Q̄0 ⊗ Q1))`` for ``s ∈ [0, 1]`` (broadcasts)."""
+    a, b = _as_quat(q0, "q0"), _as_quat(q1, "q1")
+    r = quat_log(quat_mul(quat_conj(a), b))
+    sv = np.asarray(s, dtype=np.float64)[..., None]
+    return quat_mul(a, quat_exp(sv * r))
+
+
+def skew(v: ArrayLike) -> F64:
+    """Skew matrix ``S(v)`` with ``S(v) u = v × u``; ``(..., 3, 3)``."""
+    x = _as_vec3(v, "v")
+    z = np.zeros(x.shape[:-1])
+    return np.stack(
+        (
+            np.stack((z, -x[..., 2], x[..., 1]), -1),
+            np.stack((x[..., 2], z, -x[..., 0]), -1),
+            np.stack((-x[..., 1], x[..., 0], z), -1),
+        ),
+        axis=-2,
+    )
+
+
+def jr(e: ArrayLike) -> F64:
+    """``J_r(e)`` for one rotation vector ``(3,)`` (wraps :func:`jr_nb`)."""
+    return jr_nb(np.ascontiguousarray(_as_vec3(e, "e"), dtype=np.float64))
+
+
+def jr_inv(e: ArrayLike) -> F64:
+    """``J_r(e)⁻¹`` for one rotation vector ``(3,)`` (wraps :func:`jr_inv_nb`)."""
+    return jr_inv_nb(np.ascontiguousarray(_as_vec3(e, "e"), dtype=np.float64))
+
+
+def jr_dot(e: ArrayLike, de: ArrayLike) -> F64:
+    """``J̇_r(e, ė)`` for one rotation vector and its rate ``(3,)`` (wraps :func:`jr_dot_nb`)."""
+    return jr_dot_nb(
+        np.ascontiguousarray(_as_vec3(e, "e"), dtype=np.float64),
+        np.ascontiguousarray(_as_vec3(de, "de"), dtype=np.float64),
+    )

@@ -1,0 +1,148 @@
+"""numba kernel: forward kinematics, flange Jacobian and capsule-endpoint Jacobians of a serial chain.
+
+The joint placements are constants read once from Pinocchio's model of the URDF; per tick the
+kernel does the whole chain in one call (a Python loop over frames would cost ~20 us of glue,
+see spec performance_baseline Sec. 1). Checked against Pinocchio and MuJoCo in the tests.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True, fastmath=False)
+def chain_kinematics(
+    q,  # (n,)
+    place_R,  # (n, 3, 3) rotation of joint i's frame in its parent's, at q_i = 0
+    place_p,  # (n, 3) translation of joint i's frame in its parent's
+    flange,  # (3,) flange origin in the last link frame
+    cap_link,  # (C,) int64, 1-based carrying link
+    cap_a,  # (C, 3) endpoints in link frames
+    cap_b,  # (C, 3)
+    origins,  # out (n+1, 3): joint origins, then the flange
+    R_ee,  # out (3, 3)
+    J,  # out (6, n)
+    cap_A,  # out (C, 3)
+    cap_B,  # out (C, 3)
+    J_A,  # out (C, 3, n)
+    J_B,  # out (C, 3, n)
+    R_links,  # out (n, 3, 3) world rotation of each link frame
+):
+    n = q.shape[0]
+    R = np.eye(3)
+    p = np.zeros(3)
+    axes = np.empty((n, 3))
+    Rn = np.empty((3, 3))
+    for i in range(n):
+        # T <- T * placement_i * Rz(q_i)
+        for r in range(3):
+            acc = 0.0
+            for c in range(3):
+                acc += R[r, c] * place_p[i, c]
+            p[r] += acc
+        for r in range(3):
+            for c in range(3):
+                acc = 0.0
+                for k in range(3):
+                    acc += R[r, k] * place_R[i, k, c]
+                Rn[r, c] = acc
+        cq = np.cos(q[i])
+        sq = np.sin(q[i])
+        for r in range(3):
+            x = Rn[r, 0]
+            y = Rn[r, 1]
+            R[r, 0] = cq * x + sq * y
+            R[r, 1] = -sq * x + cq * y
+            R[r, 2] = Rn[r, 2]
+        for r in range(3):
+            origins[i, r] = p[r]
+            axes[i, r] = R[r, 2]
+            for c in range(3):
+                R_links[i, r, c] = R[r, c]
+    for r in range(3):
+        acc = p[r]
+        for c in range(3):
+            acc += R[r, c] * flange[c]
+        origins[n, r] = acc
+        for c in range(3):
+            R_ee[r, c] = R[r, c]
+    pe = origins[n]
+    for k in range(n):
+        z0 = axes[k, 0]
+        z1 = axes[k, 1]
+        z2 = axes[k, 2]
+        d0 = pe[0] - origins[k, 0]
+        d1 = pe[1] - origins[k, 1]
+        d2 = pe[2] - origins[k, 2]
+        J[0, k] = z1 * d2 - z2 * d1
+        J[1, k] = z2 * d0 - z0 * d2
+        J[2, k] = z0 * d1 - z1 * d0
+        J[3, k] = z0
+        J[4, k] = z1
+        J[5, k] = z2
+    for ci in range(cap_link.shape[0]):
+        li = cap_link[ci] - 1
+        for r in range(3):
+            accA = origins[li, r]
+            accB = origins[li, r]
+            for c in range(3):
+                accA += R_links[li, r, c] * cap_a[ci, c]
+                accB += R_links[li, r, c] * cap_b[ci, c]
+            cap_A[ci, r] = accA
+            cap_B[ci, r] = accB
+        for k in range(n):
+            if k > li:
+                for r in range(3):
+                    J_A[ci, r, k] = 0.0
+                    J_B[ci, r, k] = 0.0
+                continue
+            z0 = axes[k, 0]
+            z1 = axes[k, 1]
+            z2 = axes[k, 2]
+            for which in range(2):
+                P = cap_A[ci] if which == 0 else cap_B[ci]
+                d0 = P[0] - origins[k, 0]
+                d1 = P[1] - origins[k, 1]
+                d2 = P[2] - origins[k, 2]
+                out = J_A if which == 0 else J_B
+                out[ci, 0, k] = z1 * d2 - z2 * d1
+                out[ci, 1, k] = z2 * d0 - z0 * d2
+                out[ci, 2, k] = z0 * d1 - z1 * d0
+
+
+@njit(cache=True)
+def rotation_to_quaternion(R, out):
+    """Rotation matrix -> unit quaternion [w, x, y, z] with w >= 0 (Shepperd's method)."""
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    if tr > 0.0:
+        s = 2.0 * np.sqrt(tr + 1.0)
+        w = 0.25 * s
+        x = (R[2, 1] - R[1, 2]) / s
+        y = (R[0, 2] - R[2, 0]) / s
+        z = (R[1, 0] - R[0, 1]) / s
+    elif R[0, 0] > R[1, 1] and R[0, 0] > R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[0, 0] - R[1, 1] - R[2, 2])
+        w = (R[2, 1] - R[1, 2]) / s
+        x = 0.25 * s
+        y = (R[0, 1] + R[1, 0]) / s
+        z = (R[0, 2] + R[2, 0]) / s
+    elif R[1, 1] > R[2, 2]:
+        s = 2.0 * np.sqrt(1.0 + R[1, 1] - R[0, 0] - R[2, 2])
+        w = (R[0, 2] - R[2, 0]) / s
+        x = (R[0, 1] + R[1, 0]) / s
+        y = 0.25 * s
+        z = (R[1, 2] + R[2, 1]) / s
+    else:
+        s = 2.0 * np.sqrt(1.0 + R[2, 2] - R[0, 0] - R[1, 1])
+        w = (R[1, 0] - R[0, 1]) / s
+        x = (R[0, 2] + R[2, 0]) / s
+        y = (R[1, 2] + R[2, 1]) / s
+        z = 0.25 * s
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    nrm = np.sqrt(w * w + x * x + y * y + z * z)
+    out[0] = w / nrm
+    out[1] = x / nrm
+    out[2] = y / nrm
+    out[3] = z / nrm

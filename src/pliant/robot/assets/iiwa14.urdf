@@ -1,0 +1,139 @@
+<?xml version="1.0"?>
+<!-- KUKA LBR iiwa 14 R820 for pliant. Written by hand from published figures; see PROVENANCE.md beside this file.
+     Kinematics (joint origins, axes) and limits: Drake iiwa14_no_collision.urdf (KUKA data sheet values).
+     Masses and centres of mass: Drake iiwa14_no_collision.urdf. Inertia diagonals: Drake values with the
+     MuJoCo Menagerie inertial-frame orientations applied (links 1, 2, 4, 6: smallest moment about the long axis).
+     Capsules (pliant_capsule elements, ignored by URDF parsers): spec 6.4, radii "enclosing" set. -->
+<robot name="iiwa14">
+  <link name="iiwa_link_0">
+    <inertial>
+      <origin xyz="-0.1 0 0.07" rpy="0 0 0"/>
+      <mass value="5.0"/>
+      <inertia ixx="0.05" ixy="0" ixz="0" iyy="0.06" iyz="0" izz="0.03"/>
+    </inertial>
+  </link>
+  <link name="iiwa_link_1">
+    <inertial>
+      <origin xyz="0 -0.03 0.12" rpy="0 0 0"/>
+      <mass value="5.76"/>
+      <inertia ixx="0.0333" ixy="0" ixz="0" iyy="0.033" iyz="0" izz="0.0123"/>
+    </inertial>
+  </link>
+  <link name="iiwa_link_2">
+    <inertial>
+      <origin xyz="0.0003 0.059 0.042" rpy="0 0 0"/>
+      <mass value="6.35"/>
+      <inertia ixx="0.0305" ixy="0" ixz="0" iyy="0.011" iyz="0" izz="0.0304"/>
+    </inertial>
+  </link>
+  <link name="iiwa_link_3">
+    <inertial>
+      <origin xyz="0 0.03 0.13" rpy="0 0 0"/>
+      <mass value="3.5"/>
+      <inertia ixx="0.025" ixy="0" ixz="0" iyy="0.0238" iyz="0" izz="0.0076"/>
+    </inertial>
+  </link>
+  <link name="iiwa_link_4">
+    <inertial>
+      <origin xyz="0 0.067 0.034" rpy="0 0 0"/>
+      <mass value="3.5"/>
+      <inertia ixx="0.017" ixy="0" ixz="0" iyy="0.006" iyz="0" izz="0.0164"/>
+    </inertial>
+  </link>
+  <link name="iiwa_link_5">
+    <inertial>
+      <origin xyz="0.0001 0.021 0.076" rpy="0 0 0"/>
+      <mass value="3.5"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.0087" iyz="0" izz="0.00449"/>
+    </inertial>
+  </link>
+  <link name="iiwa_link_6">
+    <inertial>
+      <origin xyz="0 0.0006 0.0004" rpy="0 0 0"/>
+      <mass value="1.8"/>
+      <inertia ixx="0.0049" ixy="0" ixz="0" iyy="0.0036" iyz="0" izz="0.0047"/>
+    </inertial>
+  </link>
+  <link name="iiwa_link_7">
+    <inertial>
+      <origin xyz="0 0 0.02" rpy="0 0 0"/>
+      <mass value="1.2"/>
+      <inertia ixx="0.001" ixy="0" ixz="0" iyy="0.001" iyz="0" izz="0.001"/>
+    </inertial>
+  </link>
+  <link name="iiwa_link_ee">
+    <inertial>
+      <origin xyz="0 0 0" rpy="0 0 0"/>
+      <mass value="1e-6"/>
+      <inertia ixx="1e-9" ixy="0" ixz="0" iyy="1e-9" iyz="0" izz="1e-9"/>
+    </inertial>
+  </link>
+  <joint name="iiwa_joint_1" type="revolute">
+    <parent link="iiwa_link_0"/>
+    <child link="iiwa_link_1"/>
+    <origin xyz="0 0 0.1575" rpy="0 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-2.96705972839036" upper="2.96705972839036" effort="320" velocity="1.4835"/>
+    <dynamics damping="0.5" friction="0"/>
+  </joint>
+  <joint name="iiwa_joint_2" type="revolute">
+    <parent link="iiwa_link_1"/>
+    <child link="iiwa_link_2"/>
+    <origin xyz="0 0 0.2025" rpy="1.5707963267948966 0 3.141592653589793"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-2.094395102393195" upper="2.094395102393195" effort="320" velocity="1.4835"/>
+    <dynamics damping="0.5" friction="0"/>
+  </joint>
+  <joint name="iiwa_joint_3" type="revolute">
+    <parent link="iiwa_link_2"/>
+    <child link="iiwa_link_3"/>
+    <origin xyz="0 0.2045 0" rpy="1.5707963267948966 0 3.141592653589793"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-2.96705972839036" upper="2.96705972839036" effort="176" velocity="1.7453"/>
+    <dynamics damping="0.5" friction="0"/>
+  </joint>
+  <joint name="iiwa_joint_4" type="revolute">
+    <parent link="iiwa_link_3"/>
+    <child link="iiwa_link_4"/>
+    <origin xyz="0 0 0.2155" rpy="1.5707963267948966 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-2.094395102393195" upper="2.094395102393195" effort="176" velocity="1.309"/>
+    <dynamics damping="0.5" friction="0"/>
+  </joint>
+  <joint name="iiwa_joint_5" type="revolute">
+    <parent link="iiwa_link_4"/>
+    <child link="iiwa_link_5"/>
+    <origin xyz="0 0.1845 0" rpy="-1.5707963267948966 3.141592653589793 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-2.96705972839036" upper="2.96705972839036" effort="110" velocity="2.2689"/>
+    <dynamics damping="0.5" friction="0"/>
+  </joint>
+  <joint name="iiwa_joint_6" type="revolute">
+    <parent link="iiwa_link_5"/>
+    <child link="iiwa_link_6"/>
+    <origin xyz="0 0 0.2155" rpy="1.5707963267948966 0 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-2.094395102393195" upper="2.094395102393195" effort="40" velocity="2.3562"/>
+    <dynamics damping="0.5" friction="0"/>
+  </joint>
+  <joint name="iiwa_joint_7" type="revolute">
+    <parent link="iiwa_link_6"/>
+    <child link="iiwa_link_7"/>
+    <origin xyz="0 0.081 0" rpy="-1.5707963267948966 3.141592653589793 0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-3.054326190990077" upper="3.054326190990077" effort="40" velocity="2.3562"/>
+    <dynamics damping="0.5" friction="0"/>
+  </joint>
+  <joint name="iiwa_joint_ee" type="fixed">
+    <parent link="iiwa_link_7"/>
+    <child link="iiwa_link_ee"/>
+    <origin xyz="0 0 0.045" rpy="0 0 0"/>
+  </joint>
+  <!-- Capsule cover (paper Sec. III-C): A = origin of the link frame, B given in the link frame. -->
+  <pliant_capsule name="C1" link="iiwa_link_2" a="0 0 0" b="0 0.2045 0" radius="0.135" weight="1"/>
+  <pliant_capsule name="C2" link="iiwa_link_3" a="0 0 0" b="0 0 0.2155" radius="0.12" weight="1"/>
+  <pliant_capsule name="C3" link="iiwa_link_4" a="0 0 0" b="0 0.1845 0" radius="0.125" weight="2"/>
+  <pliant_capsule name="C4" link="iiwa_link_5" a="0 0 0" b="0 0 0.2155" radius="0.11" weight="2"/>
+  <pliant_capsule name="C5" link="iiwa_link_6" a="0 0 0" b="0 0.081 0" radius="0.115" weight="2"/>
+  <pliant_capsule name="C6" link="iiwa_link_7" a="0 0 0" b="0 0 0.045" radius="0.07" weight="2"/>
+</robot>

@@ -1,0 +1,168 @@
+"""The controller's robot model: Pinocchio on the shipped URDF, one update per control tick."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import ArrayLike, NDArray
+
+from pliant._validate import as_array
+from pliant.errors import ConfigError, ModelError, NonFiniteError
+from pliant.robot._fk_kernel import chain_kinematics, rotation_to_quaternion
+from pliant.robot.description import DEFAULT_ARMATURE, FLANGE_FRAME, RobotDescription
+from pliant.robot.kinematics import CapsuleCover, Kinematics
+
+FloatArray = NDArray[np.float64]
+
+
+class RobotModel:
+    """Kinematics and dynamics of the robot for the controller (Pinocchio + one numba kinematics pass).
+
+    ``M(q)``, ``g(q)`` and ``C(q, dq) dq`` come from Pinocchio (CRBA and RNEA); the flange pose, its
+    Jacobian and the capsule endpoints with their Jacobians come from one numba pass over the joint
+    placements that Pinocchio read from the same URDF. Both are checked against Pinocchio's own frame
+    Jacobians and against MuJoCo in the tests.
+
+    Args:
+        urdf_path: URDF to load; the shipped iiwa14 when ``None``.
+        armature: Rotor inertia added to every joint [kg m^2] (scalar or per joint); must equal the
+            plant's (spec Sec. 11).
+        tool_length: Extension of the last capsule beyond the flange [m].
+
+    Raises:
+        ModelError: the URDF cannot be loaded.
+        ConfigError: negative armature or tool length.
+    """
+
+    def __init__(
+        self,
+        urdf_path: str | Path | None = None,
+        armature: float | ArrayLike = DEFAULT_ARMATURE,
+        tool_length: float = 0.0,
+    ) -> None:
+        self.description = RobotDescription.load(urdf_path, tool_length=tool_length)
+        if tool_length < 0.0:
+            raise ConfigError(f"tool_length: expected >= 0 m, got {tool_length}")
+        try:
+            self.pin_model = pin.buildModelFromUrdf(str(self.description.urdf_path))
+        except Exception as exc:  # pinocchio raises plain RuntimeError/ValueError
+            raise ModelError(f"Pinocchio could not load {self.description.urdf_path}: {exc}") from exc
+        n = self.pin_model.nv
+        if n != self.description.dof:
+            raise ModelError(f"expected {self.description.dof} joints in Pinocchio's model, got {n}")
+        arm = np.broadcast_to(np.asarray(armature, dtype=float), (n,)).copy()
+        if np.any(arm < 0.0) or not np.all(np.isfinite(arm)):
+            raise ConfigError(f"armature: expected finite values >= 0 kg m^2, got {arm}")
+        self.armature = arm
+        self.pin_model.armature = arm
+        self.pin_data = self.pin_model.createData()
+        self.dof = n
+        self.flange_frame_id = self.pin_model.getFrameId(FLANGE_FRAME)
+        self._place_R = np.ascontiguousarray([self.pin_model.jointPlacements[i].rotation for i in range(1, n + 1)])
+        self._place_p = np.ascontiguousarray([self.pin_model.jointPlacements[i].translation for i in range(1, n + 1)])
+        caps = self.description.capsules
+        self._cap_link = np.array([c.link_index for c in caps], dtype=np.int64)
+        self._cap_a = np.ascontiguousarray([c.a for c in caps], dtype=float)
+        self._cap_b = np.ascontiguousarray([c.b for c in caps], dtype=float)
+        self.capsule_radius = np.array([c.radius for c in caps])
+        self.capsule_weight = np.array([c.weight for c in caps])
+        self.capsule_radius.flags.writeable = False
+        self.capsule_weight.flags.writeable = False
+        self._flange = np.ascontiguousarray(self.description.flange_offset, dtype=float)
+        self._R_links = np.empty((n, 3, 3))
+
+    # -- limits --------------------------------------------------------------------------------
+    @property
+    def position_limits(self) -> tuple[FloatArray, FloatArray]:
+        """(lower, upper) joint position limits [rad]."""
+        return self.description.position_lower, self.description.position_upper
+
+    @property
+    def velocity_limit(self) -> FloatArray:
+        """Joint velocity limits [rad/s]."""
+        return self.description.velocity_limit
+
+    @property
+    def effort_limit(self) -> FloatArray:
+        """Joint torque limits [Nm]."""
+        return self.description.effort_limit
+
+    # -- the per-tick update -------------------------------------------------------------------
+    def update(self, q: ArrayLike, dq: ArrayLike, *, with_nle: bool = False) -> Kinematics:
+        """Compute the tick's :class:`Kinematics` snapshot.
+
+        Args:
+            q: Joint positions [rad], shape (n,).
+            dq: Joint velocities [rad/s], shape (n,).
+            with_nle: Also compute ``C(q, dq) dq + g(q)`` [Nm].
+
+        Raises:
+            ShapeError: q or dq has the wrong shape.
+            NonFiniteError: q or dq holds NaN/inf (or values so large their squares overflow).
+        """
+        n = self.dof
+        if not isinstance(q, np.ndarray) or q.dtype != np.float64:
+            q = as_array(q, (n,), "q", finite=False)
+        if not isinstance(dq, np.ndarray) or dq.dtype != np.float64:
+            dq = as_array(dq, (n,), "dq", finite=False)
+        # one scalar test instead of two np.isfinite passes (NaN and inf survive a sum)
+        if q.shape != (n,) or dq.shape != (n,) or not math.isfinite(q.sum() + dq.sum()):
+            self._raise_bad_state(q, dq)
+        c = len(self._cap_link)
+        origins = np.empty((n + 1, 3))
+        R = np.empty((3, 3))
+        J = np.empty((6, n))
+        A = np.empty((c, 3))
+        B = np.empty((c, 3))
+        J_A = np.empty((c, 3, n))
+        J_B = np.empty((c, 3, n))
+        chain_kinematics(
+            q, self._place_R, self._place_p, self._flange, self._cap_link, self._cap_a, self._cap_b,
+            origins, R, J, A, B, J_A, J_B, self._R_links,
+        )  # fmt: skip
+        Q = np.empty(4)
+        rotation_to_quaternion(R, Q)
+        M = pin.crba(self.pin_model, self.pin_data, q).copy()
+        g = pin.computeGeneralizedGravity(self.pin_model, self.pin_data, q).copy()
+        nle = pin.nonLinearEffects(self.pin_model, self.pin_data, q, dq).copy() if with_nle else None
+        cover = CapsuleCover(A, B, J_A, J_B, self.capsule_radius, self.capsule_weight)
+        return Kinematics(q, dq, origins[n].copy(), Q, R, J, M, g, origins, cover, nle)
+
+    def _raise_bad_state(self, q: FloatArray, dq: FloatArray) -> None:
+        n = self.dof
+        as_array(q, (n,), "q")
+        as_array(dq, (n,), "dq")
+        raise NonFiniteError(f"q, dq: expected physically sane joint values, got sums overflowing: {q}, {dq}")
+
+    # -- reference implementations (pure Pinocchio; for tests and cross-checks) ----------------
+    def reference_flange(self, q: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Flange position [m], rotation matrix and 6xn world-aligned Jacobian from Pinocchio's frames."""
+        q = as_array(q, (self.dof,), "q")
+        m, d = self.pin_model, self.pin_data
+        pin.computeJointJacobians(m, d, q)
+        pin.updateFramePlacements(m, d)
+        pose = d.oMf[self.flange_frame_id]
+        J = pin.getFrameJacobian(m, d, self.flange_frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        return pose.translation.copy(), pose.rotation.copy(), J.copy()
+
+    def reference_point_jacobian(self, q: ArrayLike, link_index: int, point_local: ArrayLike) -> FloatArray:
+        """3xn linear Jacobian of a point fixed in link ``link_index`` (1-based), from Pinocchio."""
+        q = as_array(q, (self.dof,), "q")
+        m, d = self.pin_model, self.pin_data
+        pin.computeJointJacobians(m, d, q)
+        placement = pin.SE3(np.eye(3), np.asarray(point_local, dtype=float))
+        Jp = pin.getFrameJacobian(m, d, link_index, placement, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        return Jp[:3].copy()
+
+    def joint_origins(self, q: ArrayLike) -> FloatArray:
+        """World positions of the joint origins J1..Jn and the flange [m], shape (n+1, 3), from Pinocchio."""
+        q = as_array(q, (self.dof,), "q")
+        m, d = self.pin_model, self.pin_data
+        pin.forwardKinematics(m, d, q)
+        pin.updateFramePlacements(m, d)
+        rows = [d.oMi[i].translation.copy() for i in range(1, self.dof + 1)]
+        rows.append(d.oMf[self.flange_frame_id].translation.copy())
+        return np.array(rows)

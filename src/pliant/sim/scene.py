@@ -1,0 +1,216 @@
+"""The MuJoCo scene: the iiwa14 compiled from the same URDF as the controller's model, plus the cell.
+
+The builder adds what a URDF cannot say: torque motors with the effort limits as control ranges,
+the workbench plane at z = 0, joint damping, friction and rotor armature (the same armature as the
+controller's Pinocchio model), the flange site, capsule geoms that draw the capsule cover and make
+contact with physical obstacles, an optional unmodelled payload, and obstacle bodies.
+
+Contact filtering: robot geoms have contype 1 / conaffinity 2, physical obstacles and the floor
+contype 2 / conaffinity 1, so the robot touches obstacles and the table but never itself, and
+obstacles never touch each other or the floor. Virtual obstacles (the paper's perceived spheres)
+have no contact at all.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+from numpy.typing import ArrayLike
+
+from pliant.errors import ConfigError
+from pliant.robot.description import (
+    DEFAULT_ARMATURE,
+    DEFAULT_JOINT_DAMPING,
+    FLANGE_FRAME,
+    RobotDescription,
+)
+
+ROBOT_CONTYPE, ROBOT_CONAFFINITY = 1, 2
+OBSTACLE_CONTYPE, OBSTACLE_CONAFFINITY = 2, 1
+FLANGE_SITE = "flange"
+CAPSULE_RGBA = (1.0, 0.55, 0.1, 0.35)
+
+
+@dataclass(frozen=True, slots=True)
+class PlantOptions:
+    """Physical properties of the simulated plant.
+
+    Attributes:
+        timestep: Physics step [s].
+        armature: Rotor inertia per joint [kg m^2]; use the controller model's value.
+        joint_damping: Viscous joint friction [Nms/rad].
+        joint_friction: Coulomb joint friction (MuJoCo frictionloss) [Nm].
+        payload_mass: Unmodelled point-like payload at the flange [kg] (0: none).
+        payload_offset: Payload centre in the flange frame [m].
+        integrator: MuJoCo integrator name: "implicitfast", "Euler" or "RK4".
+        floor: Add the workbench plane z = 0 as a contact surface.
+    """
+
+    timestep: float = 0.001
+    armature: float = DEFAULT_ARMATURE
+    joint_damping: float = DEFAULT_JOINT_DAMPING
+    joint_friction: float = 0.0
+    payload_mass: float = 0.0
+    payload_offset: tuple[float, float, float] = (0.0, 0.0, 0.05)
+    integrator: str = "implicitfast"
+    floor: bool = True
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.timestep <= 0.01:
+            raise ConfigError(f"timestep: expected 0 < dt <= 0.01 s, got {self.timestep}")
+        for name in ("armature", "joint_damping", "joint_friction", "payload_mass"):
+            value = getattr(self, name)
+            if not np.isfinite(value) or value < 0.0:
+                raise ConfigError(f"{name}: expected a finite value >= 0, got {value}")
+        if self.integrator not in _INTEGRATORS:
+            raise ConfigError(f"integrator: expected one of {sorted(_INTEGRATORS)}, got {self.integrator!r}")
+
+
+_INTEGRATORS = {
+    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
+    "RK4": mujoco.mjtIntegrator.mjINT_RK4,
+}
+
+
+class SceneBuilder:
+    """Build an ``MjModel`` of the iiwa14 cell step by step, then :meth:`compile` it.
+
+    Args:
+        options: Plant properties.
+        urdf_path: The URDF (the shipped iiwa14 when ``None``).
+        tool_length: Extension of the last capsule beyond the flange [m] (as in ``RobotModel``).
+    """
+
+    def __init__(
+        self,
+        options: PlantOptions | None = None,
+        urdf_path: str | Path | None = None,
+        tool_length: float = 0.0,
+    ) -> None:
+        self.options = options or PlantOptions()
+        self.description = RobotDescription.load(urdf_path, tool_length=tool_length)
+        spec = mujoco.MjSpec.from_file(str(self.description.urdf_path))
+        spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
+        spec.compiler.fusestatic = False
+        spec.option.timestep = self.options.timestep
+        spec.option.integrator = _INTEGRATORS[self.options.integrator]
+        spec.visual.quality.shadowsize = 1024
+        self.spec = spec
+        self._obstacle_names: list[str] = []
+        self._add_robot_extras()
+        if self.options.floor:
+            spec.worldbody.add_geom(
+                name="workbench", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2.0, 2.0, 0.05],
+                rgba=[0.82, 0.82, 0.78, 1.0], contype=OBSTACLE_CONTYPE, conaffinity=OBSTACLE_CONAFFINITY,
+            )  # fmt: skip
+        spec.worldbody.add_light(pos=[0.5, -0.5, 2.5], dir=[-0.2, 0.2, -1.0], diffuse=[0.7, 0.7, 0.7])
+        spec.worldbody.add_camera(name="overview", pos=[2.0, -1.6, 1.4], xyaxes=[0.62, 0.78, 0, -0.3, 0.24, 0.92])
+
+    def _add_robot_extras(self) -> None:
+        o, d, spec = self.options, self.description, self.spec
+        for name, effort in zip(d.joint_names, d.effort_limit, strict=True):
+            joint = spec.joint(name)
+            joint.armature = o.armature
+            joint.damping = [o.joint_damping, 0.0, 0.0]
+            joint.frictionloss = o.joint_friction
+            spec.add_actuator(
+                name=f"motor_{name}", target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                ctrllimited=True, ctrlrange=[-effort, effort],
+            )  # fmt: skip
+        flange = spec.body(FLANGE_FRAME)
+        flange.add_site(name=FLANGE_SITE, size=[0.01, 0, 0], rgba=[0.1, 0.1, 0.9, 1.0])
+        for cap in d.capsules:
+            body = spec.body(cap.link)
+            fromto = np.concatenate([cap.a, cap.b])
+            body.add_geom(
+                name=f"capsule_{cap.name}", type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=fromto,
+                size=[cap.radius, 0, 0], rgba=list(CAPSULE_RGBA),
+                contype=ROBOT_CONTYPE, conaffinity=ROBOT_CONAFFINITY, condim=3,
+            )  # fmt: skip
+        if o.payload_mass > 0.0:
+            payload = flange.add_body(name="payload", pos=list(o.payload_offset))
+            payload.mass = o.payload_mass
+            r = 0.04
+            payload.inertia = [0.4 * o.payload_mass * r * r] * 3
+            payload.add_geom(
+                type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[r, 0, 0], rgba=[0.3, 0.3, 0.3, 1.0], contype=0,
+                conaffinity=0, mass=0.0,
+            )  # fmt: skip
+
+    # -- obstacles -----------------------------------------------------------------------------
+    def add_virtual_sphere(self, name: str, radius: float, rgba: ArrayLike = (0.2, 0.5, 0.9, 0.5)) -> str:
+        """A mocap sphere without contact (a perceived obstacle of the paper's simulations). Returns its body name."""
+        body = self._new_mocap(name)
+        body.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[_positive(radius, "radius"), 0, 0], rgba=list(rgba),
+            contype=0, conaffinity=0,
+        )  # fmt: skip
+        return name
+
+    def add_virtual_capsule(
+        self, name: str, radius: float, half_length: float, rgba: ArrayLike = (0.2, 0.5, 0.9, 0.5)
+    ) -> str:
+        """A mocap capsule along its body z axis, without contact. Returns its body name."""
+        body = self._new_mocap(name)
+        body.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[_positive(radius, "radius"), _positive(half_length, "half_length"), 0],
+            rgba=list(rgba), contype=0, conaffinity=0,
+        )  # fmt: skip
+        return name
+
+    def add_compliant_sphere(
+        self,
+        name: str,
+        radius: float,
+        mass: float,
+        stiffness: float,
+        damping_ratio: float = 0.7,
+        rgba: ArrayLike = (0.9, 0.3, 0.3, 0.7),
+    ) -> str:
+        """A physical sphere of ``mass`` [kg] hung on a 3-D spring of ``stiffness`` [N/m] from a mocap anchor.
+
+        The anchor follows the kinematic motion; the sphere touches the robot, so contact forces are
+        measured (the ISO/TS 15066 body model: effective mass and spring constant of a body region).
+        Returns the name of the physical body (its anchor is ``name + "_anchor"``).
+        """
+        anchor = self._new_mocap(name + "_anchor")
+        body = anchor.add_body(name=name)
+        body.mass = _positive(mass, "mass")
+        body.inertia = [0.4 * mass * radius * radius] * 3
+        c = 2.0 * damping_ratio * np.sqrt(_positive(stiffness, "stiffness") * mass)
+        for axis, vec in zip("xyz", np.eye(3), strict=True):
+            body.add_joint(
+                name=f"{name}_slide_{axis}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=list(vec), stiffness=[stiffness, 0.0, 0.0],
+                damping=[c, 0.0, 0.0],
+            )  # fmt: skip
+        body.add_geom(
+            name=f"{name}_geom", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[_positive(radius, "radius"), 0, 0],
+            rgba=list(rgba), contype=OBSTACLE_CONTYPE, conaffinity=OBSTACLE_CONAFFINITY, condim=3, mass=0.0,
+        )  # fmt: skip
+        self._obstacle_names.append(name)
+        return name
+
+    def _new_mocap(self, name: str):  # type: ignore[no-untyped-def]
+        if name in self._obstacle_names:
+            raise ConfigError(f"obstacle name {name!r} is used twice; expected unique names")
+        self._obstacle_names.append(name)
+        return self.spec.worldbody.add_body(name=name, mocap=True, pos=[0.0, 0.0, -10.0])
+
+    def compile(self) -> mujoco.MjModel:
+        """Compile the scene."""
+        return self.spec.compile()
+
+
+def build_robot_model(options: PlantOptions | None = None, urdf_path: str | Path | None = None) -> mujoco.MjModel:
+    """The iiwa14 on its workbench with no obstacles."""
+    return SceneBuilder(options, urdf_path).compile()
+
+
+def _positive(value: float, name: str) -> float:
+    if not np.isfinite(value) or value <= 0.0:
+        raise ConfigError(f"{name}: expected a finite value > 0, got {value}")
+    return float(value)
