@@ -28,7 +28,9 @@ def _cmd_info(args: argparse.Namespace) -> int:
     mujoco.mj_fullM(m, d, M)
     p_mj = d.site_xpos[m.site(FLANGE_SITE).id]
     np.set_printoptions(precision=4, suppress=True)
-    print(f"robot        : {robot.description.urdf_path.name} ({robot.dof} joints, armature {robot.armature[0]} kg m^2)")
+    print(
+        f"robot        : {robot.description.urdf_path.name} ({robot.dof} joints, armature {robot.armature[0]} kg m^2)"
+    )
     print(f"q [rad]      : {q}")
     print(f"flange p [m] : {kin.p}   (MuJoCo {p_mj}, |diff| {np.linalg.norm(kin.p - p_mj):.1e})")
     print(f"flange Q     : {kin.Q}  [w, x, y, z]")

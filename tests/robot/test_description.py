@@ -15,8 +15,16 @@ from pliant.robot.description import RobotDescription, default_urdf_path
 SPEC_POSITION_DEG = [170, 120, 170, 120, 170, 120, 175]
 SPEC_VELOCITY = [1.4835, 1.4835, 1.7453, 1.3090, 2.2689, 2.3562, 2.3562]
 SPEC_EFFORT = [320, 320, 176, 176, 110, 40, 40]
-SPEC_MASSES = {"iiwa_link_0": 5.0, "iiwa_link_1": 5.76, "iiwa_link_2": 6.35, "iiwa_link_3": 3.5,
-               "iiwa_link_4": 3.5, "iiwa_link_5": 3.5, "iiwa_link_6": 1.8, "iiwa_link_7": 1.2}  # fmt: skip
+SPEC_MASSES = {
+    "iiwa_link_0": 5.0,
+    "iiwa_link_1": 5.76,
+    "iiwa_link_2": 6.35,
+    "iiwa_link_3": 3.5,
+    "iiwa_link_4": 3.5,
+    "iiwa_link_5": 3.5,
+    "iiwa_link_6": 1.8,
+    "iiwa_link_7": 1.2,
+}
 
 
 def test_limits_equal_spec():
@@ -29,7 +37,9 @@ def test_limits_equal_spec():
 
 def test_link_masses_equal_spec():
     root = ET.parse(default_urdf_path()).getroot()
-    masses = {link.get("name"): float(link.find("inertial/mass").get("value")) for link in root.findall("link")}
+    masses = {
+        link.get("name"): float(link.find("inertial/mass").get("value")) for link in root.findall("link")
+    }
     for name, mass in SPEC_MASSES.items():
         assert masses[name] == pytest.approx(mass, abs=1e-12)
     assert sum(SPEC_MASSES[f"iiwa_link_{i}"] for i in range(1, 8)) == pytest.approx(25.61)

@@ -26,7 +26,13 @@ def _mj_quantities(m, d, q):
     sid = m.site(FLANGE_SITE).id
     jp, jr = np.zeros((3, 7)), np.zeros((3, 7))
     mujoco.mj_jacSite(m, d, jp, jr, sid)
-    return d.site_xpos[sid].copy(), d.site_xmat[sid].reshape(3, 3).copy(), np.vstack([jp, jr]), M, d.qfrc_bias.copy()
+    return (
+        d.site_xpos[sid].copy(),
+        d.site_xmat[sid].reshape(3, 3).copy(),
+        np.vstack([jp, jr]),
+        M,
+        d.qfrc_bias.copy(),
+    )
 
 
 def test_pinocchio_and_mujoco_agree_on_200_configurations(robot, plant, random_configs):
@@ -102,9 +108,13 @@ def test_obstacle_bodies(robot):
 
 @pytest.mark.parametrize(
     ("kwargs", "match"),
-    [({"timestep": 0.0}, "timestep"), ({"armature": -1}, "armature"), ({"payload_mass": np.nan}, "payload_mass"),
-     ({"integrator": "Verlet"}, "integrator")],
-)  # fmt: skip
+    [
+        ({"timestep": 0.0}, "timestep"),
+        ({"armature": -1}, "armature"),
+        ({"payload_mass": np.nan}, "payload_mass"),
+        ({"integrator": "Verlet"}, "integrator"),
+    ],
+)
 def test_bad_plant_options_raise(kwargs, match):
     with pytest.raises(ConfigError, match=match):
         PlantOptions(**kwargs)

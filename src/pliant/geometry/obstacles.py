@@ -40,7 +40,7 @@ class Obstacles:
         capsule_A: First endpoints of obstacle capsules (e.g. human limbs) [m], shape (K, 3).
         capsule_B: Second endpoints [m], shape (K, 3).
         capsule_radii: Radii [m], shape (K,).
-        timestamp: Time of the observation [s].
+        timestamp: Time of the observation [s]; ``None`` means "now" (never stale).
     """
 
     sphere_centers: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
@@ -52,7 +52,7 @@ class Obstacles:
     capsule_A: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
     capsule_B: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
     capsule_radii: FloatArray = field(default_factory=lambda: np.zeros(0))
-    timestamp: float = 0.0
+    timestamp: float | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__

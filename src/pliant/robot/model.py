@@ -61,8 +61,12 @@ class RobotModel:
         self.pin_data = self.pin_model.createData()
         self.dof = n
         self.flange_frame_id = self.pin_model.getFrameId(FLANGE_FRAME)
-        self._place_R = np.ascontiguousarray([self.pin_model.jointPlacements[i].rotation for i in range(1, n + 1)])
-        self._place_p = np.ascontiguousarray([self.pin_model.jointPlacements[i].translation for i in range(1, n + 1)])
+        self._place_R = np.ascontiguousarray(
+            [self.pin_model.jointPlacements[i].rotation for i in range(1, n + 1)]
+        )
+        self._place_p = np.ascontiguousarray(
+            [self.pin_model.jointPlacements[i].translation for i in range(1, n + 1)]
+        )
         caps = self.description.capsules
         self._cap_link = np.array([c.link_index for c in caps], dtype=np.int64)
         self._cap_a = np.ascontiguousarray([c.a for c in caps], dtype=float)
@@ -120,9 +124,22 @@ class RobotModel:
         J_A = np.empty((c, 3, n))
         J_B = np.empty((c, 3, n))
         chain_kinematics(
-            q, self._place_R, self._place_p, self._flange, self._cap_link, self._cap_a, self._cap_b,
-            origins, R, J, A, B, J_A, J_B, self._R_links,
-        )  # fmt: skip
+            q,
+            self._place_R,
+            self._place_p,
+            self._flange,
+            self._cap_link,
+            self._cap_a,
+            self._cap_b,
+            origins,
+            R,
+            J,
+            A,
+            B,
+            J_A,
+            J_B,
+            self._R_links,
+        )
         Q = np.empty(4)
         rotation_to_quaternion(R, Q)
         M = pin.crba(self.pin_model, self.pin_data, q).copy()

@@ -18,7 +18,6 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
-from numpy.typing import ArrayLike
 
 from pliant.errors import ConfigError
 from pliant.robot.description import (
@@ -104,11 +103,17 @@ class SceneBuilder:
         self._add_robot_extras()
         if self.options.floor:
             spec.worldbody.add_geom(
-                name="workbench", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[2.0, 2.0, 0.05],
-                rgba=[0.82, 0.82, 0.78, 1.0], contype=OBSTACLE_CONTYPE, conaffinity=OBSTACLE_CONAFFINITY,
-            )  # fmt: skip
+                name="workbench",
+                type=mujoco.mjtGeom.mjGEOM_PLANE,
+                size=[2.0, 2.0, 0.05],
+                rgba=[0.82, 0.82, 0.78, 1.0],
+                contype=OBSTACLE_CONTYPE,
+                conaffinity=OBSTACLE_CONAFFINITY,
+            )
         spec.worldbody.add_light(pos=[0.5, -0.5, 2.5], dir=[-0.2, 0.2, -1.0], diffuse=[0.7, 0.7, 0.7])
-        spec.worldbody.add_camera(name="overview", pos=[2.0, -1.6, 1.4], xyaxes=[0.62, 0.78, 0, -0.3, 0.24, 0.92])
+        spec.worldbody.add_camera(
+            name="overview", pos=[2.0, -1.6, 1.4], xyaxes=[0.62, 0.78, 0, -0.3, 0.24, 0.92]
+        )
 
     def _add_robot_extras(self) -> None:
         o, d, spec = self.options, self.description, self.spec
@@ -118,48 +123,68 @@ class SceneBuilder:
             joint.damping = [o.joint_damping, 0.0, 0.0]
             joint.frictionloss = o.joint_friction
             spec.add_actuator(
-                name=f"motor_{name}", target=name, trntype=mujoco.mjtTrn.mjTRN_JOINT,
-                ctrllimited=True, ctrlrange=[-effort, effort],
-            )  # fmt: skip
+                name=f"motor_{name}",
+                target=name,
+                trntype=mujoco.mjtTrn.mjTRN_JOINT,
+                ctrllimited=True,
+                ctrlrange=[-effort, effort],
+            )
         flange = spec.body(FLANGE_FRAME)
         flange.add_site(name=FLANGE_SITE, size=[0.01, 0, 0], rgba=[0.1, 0.1, 0.9, 1.0])
         for cap in d.capsules:
             body = spec.body(cap.link)
             fromto = np.concatenate([cap.a, cap.b])
             body.add_geom(
-                name=f"capsule_{cap.name}", type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=fromto,
-                size=[cap.radius, 0, 0], rgba=list(CAPSULE_RGBA),
-                contype=ROBOT_CONTYPE, conaffinity=ROBOT_CONAFFINITY, condim=3,
-            )  # fmt: skip
+                name=f"capsule_{cap.name}",
+                type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+                fromto=fromto,
+                size=[cap.radius, 0, 0],
+                rgba=list(CAPSULE_RGBA),
+                contype=ROBOT_CONTYPE,
+                conaffinity=ROBOT_CONAFFINITY,
+                condim=3,
+            )
         if o.payload_mass > 0.0:
             payload = flange.add_body(name="payload", pos=list(o.payload_offset))
             payload.mass = o.payload_mass
             r = 0.04
             payload.inertia = [0.4 * o.payload_mass * r * r] * 3
             payload.add_geom(
-                type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[r, 0, 0], rgba=[0.3, 0.3, 0.3, 1.0], contype=0,
-                conaffinity=0, mass=0.0,
-            )  # fmt: skip
+                type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                size=[r, 0, 0],
+                rgba=[0.3, 0.3, 0.3, 1.0],
+                contype=0,
+                conaffinity=0,
+                mass=0.0,
+            )
 
     # -- obstacles -----------------------------------------------------------------------------
-    def add_virtual_sphere(self, name: str, radius: float, rgba: ArrayLike = (0.2, 0.5, 0.9, 0.5)) -> str:
+    def add_virtual_sphere(
+        self, name: str, radius: float, rgba: tuple[float, ...] = (0.2, 0.5, 0.9, 0.5)
+    ) -> str:
         """A mocap sphere without contact (a perceived obstacle of the paper's simulations). Returns its body name."""
         body = self._new_mocap(name)
         body.add_geom(
-            type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[_positive(radius, "radius"), 0, 0], rgba=list(rgba),
-            contype=0, conaffinity=0,
-        )  # fmt: skip
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[_positive(radius, "radius"), 0, 0],
+            rgba=list(rgba),
+            contype=0,
+            conaffinity=0,
+        )
         return name
 
     def add_virtual_capsule(
-        self, name: str, radius: float, half_length: float, rgba: ArrayLike = (0.2, 0.5, 0.9, 0.5)
+        self, name: str, radius: float, half_length: float, rgba: tuple[float, ...] = (0.2, 0.5, 0.9, 0.5)
     ) -> str:
         """A mocap capsule along its body z axis, without contact. Returns its body name."""
         body = self._new_mocap(name)
         body.add_geom(
-            type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[_positive(radius, "radius"), _positive(half_length, "half_length"), 0],
-            rgba=list(rgba), contype=0, conaffinity=0,
-        )  # fmt: skip
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE,
+            size=[_positive(radius, "radius"), _positive(half_length, "half_length"), 0],
+            rgba=list(rgba),
+            contype=0,
+            conaffinity=0,
+        )
         return name
 
     def add_compliant_sphere(
@@ -169,7 +194,7 @@ class SceneBuilder:
         mass: float,
         stiffness: float,
         damping_ratio: float = 0.7,
-        rgba: ArrayLike = (0.9, 0.3, 0.3, 0.7),
+        rgba: tuple[float, ...] = (0.9, 0.3, 0.3, 0.7),
     ) -> str:
         """A physical sphere of ``mass`` [kg] hung on a 3-D spring of ``stiffness`` [N/m] from a mocap anchor.
 
@@ -184,13 +209,22 @@ class SceneBuilder:
         c = 2.0 * damping_ratio * np.sqrt(_positive(stiffness, "stiffness") * mass)
         for axis, vec in zip("xyz", np.eye(3), strict=True):
             body.add_joint(
-                name=f"{name}_slide_{axis}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=list(vec), stiffness=[stiffness, 0.0, 0.0],
+                name=f"{name}_slide_{axis}",
+                type=mujoco.mjtJoint.mjJNT_SLIDE,
+                axis=list(vec),
+                stiffness=[stiffness, 0.0, 0.0],
                 damping=[c, 0.0, 0.0],
-            )  # fmt: skip
+            )
         body.add_geom(
-            name=f"{name}_geom", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[_positive(radius, "radius"), 0, 0],
-            rgba=list(rgba), contype=OBSTACLE_CONTYPE, conaffinity=OBSTACLE_CONAFFINITY, condim=3, mass=0.0,
-        )  # fmt: skip
+            name=f"{name}_geom",
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[_positive(radius, "radius"), 0, 0],
+            rgba=list(rgba),
+            contype=OBSTACLE_CONTYPE,
+            conaffinity=OBSTACLE_CONAFFINITY,
+            condim=3,
+            mass=0.0,
+        )
         self._obstacle_names.append(name)
         return name
 
@@ -205,7 +239,9 @@ class SceneBuilder:
         return self.spec.compile()
 
 
-def build_robot_model(options: PlantOptions | None = None, urdf_path: str | Path | None = None) -> mujoco.MjModel:
+def build_robot_model(
+    options: PlantOptions | None = None, urdf_path: str | Path | None = None
+) -> mujoco.MjModel:
     """The iiwa14 on its workbench with no obstacles."""
     return SceneBuilder(options, urdf_path).compile()
 

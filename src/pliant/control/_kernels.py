@@ -1,0 +1,209 @@
+"""numba kernels of the control law: impedance (eq. 5) and dynamically consistent nullspace (eqs. 7-10).
+
+Numerics only; the validated, documented API is in ``impedance.py`` and ``nullspace.py``.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def _quat_to_rot(Q, R):
+    w, x, y, z = Q[0], Q[1], Q[2], Q[3]
+    R[0, 0] = 1 - 2 * (y * y + z * z)
+    R[0, 1] = 2 * (x * y - w * z)
+    R[0, 2] = 2 * (x * z + w * y)
+    R[1, 0] = 2 * (x * y + w * z)
+    R[1, 1] = 1 - 2 * (x * x + z * z)
+    R[1, 2] = 2 * (y * z - w * x)
+    R[2, 0] = 2 * (x * z - w * y)
+    R[2, 1] = 2 * (y * z + w * x)
+    R[2, 2] = 1 - 2 * (x * x + y * y)
+
+
+@njit(cache=True)
+def orientation_error(Q, Q_d, out):
+    """e_o = 2 log(Q (x) conj(Q_d)) with the shortest-path sign; Q and -Q give the same e_o."""
+    w1, x1, y1, z1 = Q[0], Q[1], Q[2], Q[3]
+    w2, x2, y2, z2 = Q_d[0], -Q_d[1], -Q_d[2], -Q_d[3]
+    w = w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2
+    x = w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2
+    y = w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2
+    z = w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2
+    if w < 0.0:
+        w, x, y, z = -w, -x, -y, -z
+    s = np.sqrt(x * x + y * y + z * z)
+    if s < 1e-12:
+        # log(Q) -> eps / w to first order
+        k = 2.0 / max(w, 1e-300)
+    else:
+        k = 2.0 * np.arctan2(s, w) / s
+    out[0] = k * x
+    out[1] = k * y
+    out[2] = k * z
+
+
+@njit(cache=True)
+def task_torque(Q, J, dq, dy, Q_d, w_d, p, y, K, D, e, e_v, F, tau):
+    """Cartesian impedance wrench F = -K e - D e_v and tau = J^T F (paper eq. 5 without inertia shaping).
+
+    e = [p - y; 2 log(Q conj(Q_d))], e_v = [J_v dq - dy; J_w dq - R_e w_d] with R_e = R R_d^T (spec Sec. 5.1).
+    """
+    n = J.shape[1]
+    R = np.empty((3, 3))
+    Rd = np.empty((3, 3))
+    _quat_to_rot(Q, R)
+    _quat_to_rot(Q_d, Rd)
+    eo = np.empty(3)
+    orientation_error(Q, Q_d, eo)
+    # omega_R = R R_d^T w_d
+    tmp = np.empty(3)
+    for r in range(3):
+        tmp[r] = Rd[0, r] * w_d[0] + Rd[1, r] * w_d[1] + Rd[2, r] * w_d[2]
+    for r in range(3):
+        e[r] = p[r] - y[r]
+        e[3 + r] = eo[r]
+    for r in range(6):
+        acc = 0.0
+        for k in range(n):
+            acc += J[r, k] * dq[k]
+        if r < 3:
+            e_v[r] = acc - dy[r]
+        else:
+            i = r - 3
+            e_v[r] = acc - (R[i, 0] * tmp[0] + R[i, 1] * tmp[1] + R[i, 2] * tmp[2])
+    for r in range(6):
+        F[r] = -K[r] * e[r] - D[r] * e_v[r]
+    for k in range(n):
+        acc = 0.0
+        for r in range(6):
+            acc += J[r, k] * F[r]
+        tau[k] = acc
+
+
+@njit(cache=True)
+def _det6_without(J, skip):
+    """Determinant of J (6 x 7) with column ``skip`` removed, by Gaussian elimination with partial pivoting."""
+    A = np.empty((6, 6))
+    for r in range(6):
+        c2 = 0
+        for c in range(7):
+            if c != skip:
+                A[r, c2] = J[r, c]
+                c2 += 1
+    det = 1.0
+    for c in range(6):
+        piv = c
+        for r in range(c + 1, 6):
+            if abs(A[r, c]) > abs(A[piv, c]):
+                piv = r
+        if A[piv, c] == 0.0:
+            return 0.0
+        if piv != c:
+            for k in range(6):
+                A[c, k], A[piv, k] = A[piv, k], A[c, k]
+            det = -det
+        det *= A[c, c]
+        for r in range(c + 1, 6):
+            f = A[r, c] / A[c, c]
+            for k in range(c, 6):
+                A[r, k] -= f * A[c, k]
+    return det
+
+
+@njit(cache=True)
+def null_vector(J, z):
+    """Unit null vector of a 6 x 7 Jacobian.
+
+    By Cramer's rule z_k is proportional to (-1)^k det(J without column k) (spec Sec. 5.2); these 7 small
+    determinants cost ~1 us against ~6 us for an SVD. Near a rank drop all minors vanish and the null
+    space becomes 2-D, so the SVD (exact there) takes over.
+    """
+    n = J.shape[1]
+    nrm = 0.0
+    scale = 0.0
+    for r in range(6):
+        for c in range(n):
+            scale = max(scale, abs(J[r, c]))
+    for k in range(n):
+        d = _det6_without(J, k)
+        z[k] = d if k % 2 == 0 else -d
+        nrm += z[k] * z[k]
+    nrm = np.sqrt(nrm)
+    if nrm > 1e-6 * max(scale, 1e-12) ** 6:
+        for k in range(n):
+            z[k] /= nrm
+        return
+    _, _, vt = np.linalg.svd(J)
+    for k in range(n):
+        z[k] = vt[n - 1, k]
+
+
+@njit(cache=True)
+def shape_torque(tau, tau_max, last, has_last, max_step, out):
+    """Per-joint clip to +-tau_max, then rate limit to last +- max_step.
+
+    Returns bits: 1 clipped, 2 rate limited, 4 non-finite input.
+    """
+    n = tau.shape[0]
+    bits = 0
+    for k in range(n):
+        v = tau[k]
+        if not np.isfinite(v):
+            return 4
+    for k in range(n):
+        v = tau[k]
+        if v > tau_max[k]:
+            v = tau_max[k]
+            bits |= 1
+        elif v < -tau_max[k]:
+            v = -tau_max[k]
+            bits |= 1
+        if has_last:
+            hi = last[k] + max_step
+            lo = last[k] - max_step
+            if v > hi:
+                v = hi
+                bits |= 2
+            elif v < lo:
+                v = lo
+                bits |= 2
+        out[k] = v
+    return bits
+
+
+@njit(cache=True)
+def nullspace_torque(J, M, dq, dq_obs, d_n, unit_basis, Z, tau):
+    """tau_n = -N^T D_N N (dq - dq_obs), N = (Z M Z^T)^-1 Z M (paper eqs. 7-10), r = 1.
+
+    Z = z^T / z_k* with k* = argmax |z_k| (the paper's [-J_r^T J_m^-T, I] with J_r the best-conditioned
+    column, spec Sec. 5.2), or the unit null vector when ``unit_basis``. Returns k* (0-based).
+    """
+    n = J.shape[1]
+    z = np.empty(n)
+    null_vector(J, z)
+    kstar = 0
+    for k in range(1, n):
+        if abs(z[k]) > abs(z[kstar]):
+            kstar = k
+    scale = 1.0 if unit_basis else 1.0 / z[kstar]
+    for k in range(n):
+        Z[k] = z[k] * scale
+    # MZ = M Z^T ; lam = Z M Z^T (1 x 1) ; N = (M Z^T)^T / lam since M is symmetric
+    MZ = np.empty(n)
+    lam = 0.0
+    for r in range(n):
+        acc = 0.0
+        for c in range(n):
+            acc += M[r, c] * Z[c]
+        MZ[r] = acc
+        lam += Z[r] * acc
+    v = 0.0
+    for k in range(n):
+        v += MZ[k] * (dq[k] - dq_obs[k])
+    v /= lam  # N (dq - dq_obs)
+    for k in range(n):
+        tau[k] = -MZ[k] / lam * d_n * v
+    return kstar

@@ -1,0 +1,244 @@
+"""The whole control scheme of the paper's Fig. 1, one tick at a time (hardware-agnostic, no MuJoCo)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from pliant.avoidance.params import AvoidanceParams
+from pliant.avoidance.signal import AvoidanceField, AvoidanceSignal
+from pliant.control.impedance import ImpedanceLaw
+from pliant.control.nullspace import NullspaceDamping
+from pliant.control.params import ControllerParams, SafetyParams
+from pliant.control.safety import SafetyFlag, SafetyLayer
+from pliant.control.state import RobotState
+from pliant.dmp.reference import Reference
+from pliant.dmp.virtual import VirtualDMP
+from pliant.errors import ConfigError
+from pliant.geometry.obstacles import Obstacles
+from pliant.robot.model import RobotModel
+
+FloatArray = NDArray[np.float64]
+
+_NO_OBSTACLES = Obstacles()
+
+
+@dataclass(frozen=True, slots=True)
+class ControlOutput:
+    """Everything one tick produced (the run log is these values over time).
+
+    Attributes:
+        t: Time of the robot state [s].
+        tau_cmd: Commanded torque after the safety layer [Nm], shape (n,).
+        tau_gravity: Gravity compensation g(q) [Nm].
+        tau_task: Impedance torque J^T F (plus inertial feed-forward in ``ideal`` mode) [Nm].
+        tau_null: Nullspace torque of eq. (7) [Nm].
+        e_p: Position tracking error p - y [m], shape (3,).
+        e_o: Orientation error 2 log(Q conj(Q_d)) [rad], shape (3,).
+        p: Flange position [m]; Q: flange orientation [w, x, y, z].
+        reference: The DMP reference the torque tracked this tick.
+        avoidance: The avoidance signal (None when avoidance is off or the tick held).
+        flags: :class:`SafetyFlag` bits.
+        dmp_index: Index of the active DMP in the task sequence.
+        nullspace_column: 0-based column k* chosen for Z (-1 when unused).
+    """
+
+    t: float
+    tau_cmd: FloatArray
+    tau_gravity: FloatArray
+    tau_task: FloatArray
+    tau_null: FloatArray
+    e_p: FloatArray
+    e_o: FloatArray
+    p: FloatArray
+    Q: FloatArray
+    reference: Reference
+    avoidance: AvoidanceSignal | None
+    flags: int
+    dmp_index: int
+    nullspace_column: int
+
+    @property
+    def faulted(self) -> bool:
+        return bool(self.flags & SafetyFlag.FAULT)
+
+
+class Controller:
+    """Virtual DMP -> Cartesian impedance + nullspace avoidance -> safety layer (paper Fig. 1).
+
+    Per tick (DESIGN.md): update the model once; e_p = p - y; obstacles -> q_dot_obs (eqs. 11-14) and
+    v_obs = J q_dot_obs (eq. 6); torque from the *current* reference (eq. 5) plus the nullspace torque
+    (eqs. 7-10) and gravity; the safety layer shapes it; then the DMP advances one step with tau(e_p) and
+    v_obs (eqs. 1-4, 15). A task may be a sequence of DMPs: when one is done the next starts from the
+    current reference.
+
+    Args:
+        robot: The controller's model.
+        dmps: One DMP or a sequence (a task made of several movements).
+        params: Impedance and nullspace gains.
+        avoidance: Avoidance parameters (``None``: no avoidance).
+        safety: Safety-layer parameters.
+        dt: Control period [s].
+        goals: Optional position goals [m] per DMP (``None`` entries keep the demonstrated goal).
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        dmps: VirtualDMP | Sequence[VirtualDMP],
+        params: ControllerParams | None = None,
+        avoidance: AvoidanceParams | None = None,
+        safety: SafetyParams | None = None,
+        dt: float = 0.001,
+        goals: Sequence[ArrayLike | None] | None = None,
+    ) -> None:
+        if not 0.0 < dt <= 0.01:
+            raise ConfigError(f"dt: expected a control period 0 < dt <= 0.01 s, got {dt}")
+        self.robot = robot
+        self.dmps = [dmps] if isinstance(dmps, VirtualDMP) else list(dmps)
+        if not self.dmps:
+            raise ConfigError("dmps: expected at least one DMP")
+        self.goals = list(goals) if goals is not None else [None] * len(self.dmps)
+        if len(self.goals) != len(self.dmps):
+            raise ConfigError(
+                f"goals: expected {len(self.dmps)} entries (one per DMP), got {len(self.goals)}"
+            )
+        self.params = params or ControllerParams()
+        self.dt = float(dt)
+        self.impedance = ImpedanceLaw(self.params, robot.pin_model, robot.flange_frame_id)
+        self.nullspace = NullspaceDamping(self.params.nullspace_damping, self.params.nullspace_basis)
+        use_avoid = avoidance is not None and self.params.use_avoidance
+        self.avoidance = AvoidanceField(avoidance, robot.velocity_limit) if use_avoid and avoidance else None
+        self.safety = SafetyLayer(safety or SafetyParams(), robot.effort_limit, self.dt)
+        self.index = 0
+        self._zero = np.zeros(robot.dof)
+        self._zero6 = np.zeros(6)
+        self._started = False
+        self._g_hold: FloatArray | None = None
+
+    @property
+    def dmp(self) -> VirtualDMP:
+        """The active DMP."""
+        return self.dmps[self.index]
+
+    @property
+    def done(self) -> bool:
+        """True once the last DMP of the task has finished."""
+        return self.index == len(self.dmps) - 1 and self.dmp.done
+
+    def reset(self, state: RobotState) -> None:
+        """Start the task at the robot's measured pose (y(0) = p(0), e_Q(0) from Q(0)); clear the safety latch."""
+        kin = self.robot.update(state.q, state.dq)
+        self.index = 0
+        self.dmp.reset(kin.p, kin.Q, goal_p=self._goal(0))
+        self.safety.reset()
+        self._g_hold = kin.g
+        self._started = True
+
+    def _goal(self, index: int) -> FloatArray | None:
+        goal = self.goals[index]
+        return None if goal is None else np.asarray(goal, dtype=float)
+
+    def step(
+        self,
+        state: RobotState | None,
+        obstacles: Obstacles | None = None,
+        goal_p: FloatArray | None = None,
+        dgoal_p: FloatArray | None = None,
+    ) -> ControlOutput:
+        """One control tick.
+
+        Args:
+            state: The measured robot state, or ``None`` for a lost packet.
+            obstacles: What perception sees now (rows with NaN are dropped and counted).
+            goal_p: Current position goal [m] for a moving goal (eq. 15); ``None`` keeps the DMP's goal.
+            dgoal_p: Goal velocity [m/s] (moving goal only).
+
+        Returns:
+            The commanded torque and every term and diagnostic of the tick. Never raises on bad data:
+            a bad state holds the robot and latches a fault.
+        """
+        if not self._started:
+            if state is None:
+                raise ConfigError("Controller.step: call reset(state) with a valid state first")
+            self.reset(state)
+        safety = self.safety
+        ref = self.dmp.reference
+        if not safety.check_state(state):
+            return self._hold(state, ref)
+        assert state is not None
+        kin = self.robot.update(state.q, state.dq)
+        self._g_hold = kin.g
+        twist = kin.J @ kin.dq
+        e_p = kin.p - ref.y
+        de_p = twist[:3] - ref.dy
+        obs, pause = safety.filter_obstacles(obstacles if obstacles is not None else _NO_OBSTACLES, state.t)
+        signal = self.avoidance.evaluate(kin, obs) if self.avoidance is not None else None
+        if signal is not None:
+            if signal.dropped:
+                safety.flags |= SafetyFlag.OBSTACLES_DROPPED
+            dq_obs, v_obs = signal.dq_obs, signal.v_obs
+        else:
+            dq_obs, v_obs = self._zero, self._zero6
+        tau_task = self.impedance.torque(kin, ref.y, ref.dy, ref.ddy, ref.Q_d, ref.w_d, ref.dw_d)
+        tau_null = self.nullspace.torque(kin, dq_obs) if self.params.use_nullspace else self._zero
+        tau_cmd = safety.limit(kin.g + tau_task + tau_null)
+        e_o = self.impedance.e[3:].copy()
+        if not pause and not safety.fault:
+            self.dmp.step(self.dt, e_p, de_p, v_obs, goal_p=goal_p, dgoal_p=dgoal_p)
+            self._advance_task()
+        return ControlOutput(
+            state.t,
+            tau_cmd,
+            kin.g,
+            tau_task,
+            tau_null,
+            e_p,
+            e_o,
+            kin.p,
+            kin.Q,
+            ref,
+            signal,
+            int(safety.flags),
+            self.index,
+            self.nullspace.column,
+        )
+
+    def _advance_task(self) -> None:
+        if self.dmp.done and self.index < len(self.dmps) - 1:
+            ref = self.dmp.reference
+            self.index += 1
+            self.dmp.reset(np.array(ref.y), np.array(ref.Q_d), goal_p=self._goal(self.index))
+
+    def _hold(self, state: RobotState | None, ref: Reference) -> ControlOutput:
+        """No usable state this tick: repeat the last command, or hold (gravity + damping) once faulted."""
+        safety = self.safety
+        good = safety.last_good_state
+        if self._g_hold is None:
+            self._g_hold = np.zeros(self.robot.dof)
+        if safety.fault or safety.last_tau is None:
+            dq = state.dq if state is not None else (good.dq if good is not None else None)
+            tau = safety.limit(safety.hold_torque(self._g_hold, dq))
+        else:
+            tau = safety.limit(safety.last_tau)
+        nan3 = np.full(3, np.nan)
+        t = state.t if state is not None else (good.t if good is not None else float("nan"))
+        return ControlOutput(
+            t,
+            tau,
+            self._g_hold,
+            self._zero,
+            self._zero,
+            nan3,
+            nan3,
+            nan3,
+            np.full(4, np.nan),
+            ref,
+            None,
+            int(safety.flags),
+            self.index,
+            -1,
+        )

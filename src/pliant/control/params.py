@@ -1,0 +1,113 @@
+"""Controller and safety parameters: the paper's Table I defaults and the measured departures (spec Sec. 11)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import NDArray
+
+from pliant.errors import ConfigError
+
+FloatArray = NDArray[np.float64]
+
+IMPEDANCE_MODES = ("pd_gravity", "ideal")
+NULLSPACE_BASES = ("max", "unit")
+
+#: Nullspace damping of the paper (Table I) [Nms/rad]; the default is 10 (see ``ControllerParams``).
+PAPER_NULLSPACE_DAMPING = 1.0
+
+
+def _vec6(value: object, name: str) -> FloatArray:
+    arr = np.asarray(value, dtype=float)
+    if arr.shape == ():
+        arr = np.full(6, float(arr))
+    if arr.shape != (6,) or not np.all(np.isfinite(arr)) or np.any(arr < 0.0):
+        raise ConfigError(
+            f"{name}: expected 6 finite values >= 0 ([translation x3, rotation x3]), got {value!r}"
+        )
+    arr.flags.writeable = False
+    return arr
+
+
+@dataclass(frozen=True)
+class ControllerParams:
+    """Gains of the compliant controller.
+
+    Attributes:
+        stiffness: Cartesian stiffness K_d, [N/m x3, Nm/rad x3] (paper Table I: 200, 100).
+        damping: Cartesian damping D_d, [Ns/m x3, Nms/rad x3] (paper Table I: 35, 20).
+        mode: ``"pd_gravity"`` (tau = g + J^T F, the paper's hardware: no inertia shaping) or ``"ideal"``
+            (the exact eq. 5 with M_d = Lambda and feed-forward of the reference acceleration).
+        nullspace_damping: D_N of eq. (7) [Nms/rad]. Default 10, not the paper's 1: with 0.5 Nms/rad joint
+            friction, D_N = 1 realises only 48 % of the commanded nullspace velocity (spec Sec. 11).
+        nullspace_basis: ``"max"`` (Z = z^T / z_k*, k* = argmax |z_k|, the paper's form) or ``"unit"``.
+        use_nullspace: Add the nullspace torque tau_n.
+        use_avoidance: Compute the avoidance signal (False: obstacles are ignored).
+        singular_damping: Damping of Lambda's inverse in ``"ideal"`` mode when sigma_min(J) < 0.02.
+    """
+
+    stiffness: FloatArray = field(default_factory=lambda: np.array([200.0, 200, 200, 100, 100, 100]))
+    damping: FloatArray = field(default_factory=lambda: np.array([35.0, 35, 35, 20, 20, 20]))
+    mode: str = "pd_gravity"
+    nullspace_damping: float = 10.0
+    nullspace_basis: str = "max"
+    use_nullspace: bool = True
+    use_avoidance: bool = True
+    singular_damping: float = 1e-3
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "stiffness", _vec6(self.stiffness, "stiffness"))
+        object.__setattr__(self, "damping", _vec6(self.damping, "damping"))
+        if self.mode not in IMPEDANCE_MODES:
+            raise ConfigError(f"mode: expected one of {IMPEDANCE_MODES}, got {self.mode!r}")
+        if self.nullspace_basis not in NULLSPACE_BASES:
+            raise ConfigError(
+                f"nullspace_basis: expected one of {NULLSPACE_BASES}, got {self.nullspace_basis!r}"
+            )
+        if not np.isfinite(self.nullspace_damping) or self.nullspace_damping < 0.0:
+            raise ConfigError(
+                f"nullspace_damping: expected a finite value >= 0 Nms/rad, got {self.nullspace_damping}"
+            )
+        if not np.isfinite(self.singular_damping) or self.singular_damping < 0.0:
+            raise ConfigError(f"singular_damping: expected a finite value >= 0, got {self.singular_damping}")
+
+    @classmethod
+    def paper_literal(cls, **overrides: object) -> ControllerParams:
+        """The paper's Table I values everywhere (D_N = 1)."""
+        return cls(**{"nullspace_damping": PAPER_NULLSPACE_DAMPING, **overrides})  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True)
+class SafetyParams:
+    """Limits and fault policies of the safety layer (spec safety.md A3, A4, A7).
+
+    Attributes:
+        torque_limit_fraction: Fraction of the joint torque limits that commands are clipped to (per joint).
+        torque_rate_limit: Maximum |d tau / dt| per joint [Nm/s] (libfranka's 1000 Nm/s).
+        obstacle_speed_bound: Speed assumed for a stale obstacle: its radius grows by this times its age [m/s].
+        stale_timeout: Past this obstacle age [s] the DMP is paused until fresh data arrives.
+        max_missed_cycles: Consecutive cycles with a lost packet or a repeated/backward timestamp that latch a fault.
+        hold_damping: Joint damping while holding after a fault [Nms/rad].
+    """
+
+    torque_limit_fraction: float = 1.0
+    torque_rate_limit: float = 1000.0
+    obstacle_speed_bound: float = 2.0
+    stale_timeout: float = 0.5
+    max_missed_cycles: int = 20
+    hold_damping: float = 5.0
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.torque_limit_fraction <= 1.0:
+            raise ConfigError(f"torque_limit_fraction: expected 0 < f <= 1, got {self.torque_limit_fraction}")
+        for name in ("torque_rate_limit", "stale_timeout"):
+            value = getattr(self, name)
+            if not value > 0.0:
+                raise ConfigError(f"{name}: expected a value > 0, got {value}")
+        for name in ("obstacle_speed_bound", "hold_damping"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0.0):
+                raise ConfigError(f"{name}: expected a finite value >= 0, got {value}")
+        if int(self.max_missed_cycles) != self.max_missed_cycles or self.max_missed_cycles < 1:
+            raise ConfigError(f"max_missed_cycles: expected an integer >= 1, got {self.max_missed_cycles}")

@@ -1,0 +1,159 @@
+"""The safety layer between controller and robot (non-safety-rated watchdog; spec safety.md A3, A7).
+
+Policies:
+- Every input and output is checked for finite values. A non-finite robot state latches a fault at once;
+  a lost packet or a repeated/backward time stamp counts as a missed cycle, and ``max_missed_cycles`` in a
+  row latch a fault (libfranka stops after ~20 missed cycles).
+- While faulted the robot holds: gravity compensation at the last good configuration plus joint damping.
+  Only :meth:`SafetyLayer.reset` clears the latch (no automatic resume, as lbr-stack does after FRI faults).
+- Torque is clipped per joint to the effort limits (times ``torque_limit_fraction``), then rate limited to
+  ``torque_rate_limit * dt`` per cycle. Clipping per joint (not scaling the vector) keeps every joint that
+  is inside its limit exact; the flags record when either limit acted.
+- Stale obstacles (observation older than now) are held with radii grown by ``obstacle_speed_bound * age``;
+  past ``stale_timeout`` the DMP is paused.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from enum import IntFlag
+
+import numpy as np
+from numpy.typing import NDArray
+
+from pliant.control._kernels import shape_torque
+from pliant.control.params import SafetyParams
+from pliant.control.state import RobotState
+from pliant.geometry.obstacles import Obstacles
+
+FloatArray = NDArray[np.float64]
+
+
+class SafetyFlag(IntFlag):
+    """Bit flags reported with every control output."""
+
+    NONE = 0
+    STATE_NONFINITE = 1
+    PACKET_LOST = 2
+    TIMESTAMP_STALE = 4
+    OBSTACLES_DROPPED = 8
+    OBSTACLES_STALE = 16
+    DMP_PAUSED = 32
+    TORQUE_CLIPPED = 64
+    RATE_LIMITED = 128
+    TORQUE_NONFINITE = 256
+    FAULT = 512
+
+
+class SafetyLayer:
+    """Checks inputs, shapes the torque, and latches faults.
+
+    Args:
+        params: Limits and policies.
+        effort_limit: Joint torque limits [Nm], shape (n,).
+        dt: Control period [s] (for the rate limit).
+    """
+
+    def __init__(self, params: SafetyParams, effort_limit: FloatArray, dt: float) -> None:
+        self.params = params
+        self.tau_max = np.asarray(effort_limit, dtype=float) * params.torque_limit_fraction
+        self.dt = float(dt)
+        self.max_step = params.torque_rate_limit * self.dt
+        self.reset()
+
+    def reset(self) -> None:
+        """Clear the fault latch and every counter (an explicit operator action)."""
+        self.fault = False
+        self.fault_reason = ""
+        self.missed = 0
+        self.last_t = -math.inf
+        self.last_tau: FloatArray | None = None
+        self.last_good_state: RobotState | None = None
+        self.flags = SafetyFlag.NONE
+
+    def latch(self, reason: str) -> None:
+        """Enter the fault state (idempotent; keeps the first reason)."""
+        if not self.fault:
+            self.fault = True
+            self.fault_reason = reason
+        self.flags |= SafetyFlag.FAULT
+
+    # -- inputs --------------------------------------------------------------------------------
+    def check_state(self, state: RobotState | None) -> bool:
+        """True when the controller may use ``state`` this cycle. Starts the cycle's flags."""
+        self.flags = SafetyFlag.FAULT if self.fault else SafetyFlag.NONE
+        if state is None:
+            self._miss(SafetyFlag.PACKET_LOST, "packet lost")
+            return False
+        q, dq = state.q, state.dq
+        if (
+            q.shape != dq.shape
+            or not math.isfinite(state.t)
+            or not math.isfinite(float(np.sum(q)) + float(np.sum(dq)))
+        ):
+            self.flags |= SafetyFlag.STATE_NONFINITE
+            self.latch(f"non-finite robot state at t={state.t}")
+            return False
+        if state.t <= self.last_t:
+            self._miss(
+                SafetyFlag.TIMESTAMP_STALE, f"repeated or backward time stamp {state.t} <= {self.last_t}"
+            )
+            return False
+        self.missed = 0
+        self.last_t = state.t
+        self.last_good_state = state
+        return not self.fault
+
+    def _miss(self, flag: SafetyFlag, reason: str) -> None:
+        self.flags |= flag
+        self.missed += 1
+        if self.missed >= self.params.max_missed_cycles:
+            self.latch(f"{self.missed} missed cycles in a row (last: {reason})")
+
+    def filter_obstacles(self, obstacles: Obstacles, t: float) -> tuple[Obstacles, bool]:
+        """Inflate stale obstacles; return (obstacles to use, pause the DMP)."""
+        if obstacles.timestamp is None:
+            return obstacles, False
+        age = t - obstacles.timestamp
+        if not math.isfinite(age):
+            self.flags |= SafetyFlag.OBSTACLES_STALE | SafetyFlag.DMP_PAUSED
+            return obstacles, True
+        if age <= 1e-9:
+            return obstacles, False
+        self.flags |= SafetyFlag.OBSTACLES_STALE
+        grow = self.params.obstacle_speed_bound * age
+        inflated = replace(
+            obstacles,
+            sphere_radii=obstacles.sphere_radii + grow,
+            capsule_radii=obstacles.capsule_radii + grow,
+        )
+        pause = age > self.params.stale_timeout
+        if pause:
+            self.flags |= SafetyFlag.DMP_PAUSED
+        return inflated, pause
+
+    # -- outputs -------------------------------------------------------------------------------
+    def hold_torque(self, g_hold: FloatArray, dq: FloatArray | None) -> FloatArray:
+        """Gravity compensation plus joint damping (the fault reaction) [Nm]."""
+        tau = g_hold.copy()
+        if dq is not None and np.all(np.isfinite(dq)):
+            tau -= self.params.hold_damping * dq
+        return tau
+
+    def limit(self, tau: FloatArray) -> FloatArray:
+        """Finite check, per-joint saturation and rate limit of the commanded torque [Nm]."""
+        out = np.empty_like(self.tau_max)
+        last = self.last_tau if self.last_tau is not None else self.tau_max
+        bits = shape_torque(tau, self.tau_max, last, self.last_tau is not None, self.max_step, out)
+        if bits & 4:
+            self.flags |= SafetyFlag.TORQUE_NONFINITE
+            self.latch("non-finite torque from the controller")
+            hold = self.last_tau.copy() if self.last_tau is not None else np.zeros_like(self.tau_max)
+            bits = shape_torque(hold, self.tau_max, last, self.last_tau is not None, self.max_step, out)
+        if bits & 1:
+            self.flags |= SafetyFlag.TORQUE_CLIPPED
+        if bits & 2:
+            self.flags |= SafetyFlag.RATE_LIMITED
+        self.last_tau = out
+        return out

@@ -1,0 +1,97 @@
+"""The MuJoCo plant as a :class:`~pliant.control.state.RobotInterface` (physics steps under zero-order hold)."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from pliant.control.state import RobotState
+from pliant.errors import ConfigError
+from pliant.robot.description import FLANGE_FRAME
+from pliant.sim.scene import FLANGE_SITE
+
+FloatArray = NDArray[np.float64]
+
+
+class MuJoCoPlant:
+    """Steps MuJoCo for one control period each time a torque is sent.
+
+    Args:
+        model: A model from :class:`~pliant.sim.scene.SceneBuilder`.
+        control_dt: Control period [s]; an integer multiple of the physics step.
+        joint_names: The robot's joints in chain order (their qpos/qvel addresses are looked up).
+    """
+
+    def __init__(self, model: mujoco.MjModel, control_dt: float, joint_names: tuple[str, ...]) -> None:
+        ratio = control_dt / model.opt.timestep
+        if ratio < 1.0 - 1e-9 or abs(ratio - round(ratio)) > 1e-6:
+            raise ConfigError(
+                f"control_dt: expected an integer multiple of the physics step {model.opt.timestep} s, got {control_dt}"
+            )
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.substeps = round(ratio)
+        self.control_dt = float(control_dt)
+        self.qadr = np.array([model.joint(n).qposadr[0] for n in joint_names])
+        self.vadr = np.array([model.joint(n).dofadr[0] for n in joint_names])
+        self.n = len(joint_names)
+        self._flange_site = model.site(FLANGE_SITE).id
+        self._flange_body = model.body(FLANGE_FRAME).id
+        self._force = np.zeros(3)
+        self._jac = np.zeros((3, model.nv))
+        self._mocap = {
+            model.body(i).name: int(model.body_mocapid[i])
+            for i in range(model.nbody)
+            if model.body_mocapid[i] >= 0
+        }
+
+    def reset(self, q: ArrayLike, dq: ArrayLike | None = None) -> None:
+        """Put the robot at ``q`` [rad] with velocity ``dq`` [rad/s] at t = 0."""
+        mujoco.mj_resetData(self.model, self.data)
+        self.data.qpos[self.qadr] = np.asarray(q, dtype=float)
+        if dq is not None:
+            self.data.qvel[self.vadr] = np.asarray(dq, dtype=float)
+        mujoco.mj_forward(self.model, self.data)
+
+    @property
+    def time(self) -> float:
+        return float(self.data.time)
+
+    def read(self) -> RobotState:
+        d = self.data
+        return RobotState(float(d.time), d.qpos[self.qadr].copy(), d.qvel[self.vadr].copy())
+
+    def send(self, tau: FloatArray) -> None:
+        """Apply ``tau`` [Nm] for one control period (zero-order hold) and step the physics."""
+        d = self.data
+        d.ctrl[: self.n] = tau
+        if self._force.any():
+            mujoco.mj_jacSite(self.model, d, self._jac, None, self._flange_site)
+            d.qfrc_applied[:] = self._jac.T @ self._force
+        mujoco.mj_step(self.model, d, nstep=self.substeps)
+
+    def push_flange(self, force: ArrayLike) -> None:
+        """An external force [N] (world frame) at the flange point, held until changed (zeros: release)."""
+        self._force = np.asarray(force, dtype=float).copy()
+        if not self._force.any():
+            self.data.qfrc_applied[:] = 0.0
+
+    def set_mocap(self, name: str, pos: ArrayLike, quat: ArrayLike | None = None) -> None:
+        """Move a mocap body (an obstacle, or a compliant body's anchor) to ``pos`` [m] / ``quat`` [w, x, y, z]."""
+        i = self._mocap[name]
+        self.data.mocap_pos[i] = pos
+        if quat is not None:
+            self.data.mocap_quat[i] = quat
+
+    def mocap_index(self, name: str) -> int:
+        return self._mocap[name]
+
+    def warnings(self) -> dict[str, int]:
+        """MuJoCo's warning counters that are non-zero (bad qpos/qvel/qacc, contact overflow, ...)."""
+        out = {}
+        for i in range(int(mujoco.mjtWarning.mjNWARNING)):
+            count = int(self.data.warning[i].number)
+            if count:
+                out[mujoco.mjtWarning(i).name] = count
+        return out
