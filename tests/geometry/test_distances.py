@@ -201,9 +201,7 @@ def test_centre_on_axis_gives_unit_normal_perpendicular_or_previous() -> None:
     assert pd.distance[0, 0] == pytest.approx(-0.15)
     assert np.linalg.norm(n) == pytest.approx(1.0) and abs(n[2]) < 1e-12
     prev = np.array([[[0.6, 0.8, 0.0]]])
-    np.testing.assert_allclose(
-        capsule_sphere(a, b, [0.1], [[0.0, 0.0, 0.4]], [0.05], prev).normal[0, 0], prev[0, 0]
-    )
+    np.testing.assert_allclose(capsule_sphere(a, b, [0.1], [[0.0, 0.0, 0.4]], [0.05], prev).normal[0, 0], prev[0, 0])
     # A far-from-axis centre ignores the previous normal.
     far = capsule_sphere(a, b, [0.1], [[1.0, 0.0, 0.4]], [0.05], prev)
     np.testing.assert_allclose(far.normal[0, 0], [-1.0, 0.0, 0.0])
@@ -234,15 +232,13 @@ def test_parallel_segments_use_midpoint_of_overlap(eps: float) -> None:
     np.testing.assert_allclose(pd.normal[0, 0], [0.0, -1.0, 0.0], atol=1e-7)
     anti = capsule_capsule(a1, b1, [0.1], b2, a2, [0.1])  # anti-parallel: same answer
     assert anti.t[0, 0] == pytest.approx(0.7, abs=1e-6)
-    apart = capsule_capsule(a1, b1, [0.1], a2 + [1.0, 0, 0], b2 + [1.0, 0, 0], [0.1])  # no overlap
+    apart = capsule_capsule(a1, b1, [0.1], a2 + np.array([1.0, 0, 0]), b2 + np.array([1.0, 0, 0]), [0.1])  # no overlap
     assert apart.t[0, 0] == 1.0 and apart.s[0, 0] == 0.0
     assert apart.distance[0, 0] == pytest.approx(np.hypot(0.4, 0.5) - 0.2, abs=1e-7)
 
 
 def test_intersecting_axes_give_common_perpendicular() -> None:
-    pd = capsule_capsule(
-        [[-1.0, 0.0, 0.0]], [[1.0, 0.0, 0.0]], [0.1], [[0.0, -1.0, 0.0]], [[0.0, 1.0, 0.0]], [0.1]
-    )
+    pd = capsule_capsule([[-1.0, 0.0, 0.0]], [[1.0, 0.0, 0.0]], [0.1], [[0.0, -1.0, 0.0]], [[0.0, 1.0, 0.0]], [0.1])
     assert pd.distance[0, 0] == pytest.approx(-0.2)
     assert abs(abs(pd.normal[0, 0, 2]) - 1.0) < 1e-12
 

@@ -53,7 +53,7 @@ class BodyRegion(str, Enum):
             return value
         if not isinstance(value, str):
             raise ConfigError(f"body region: expected a region name (str), got {value!r}")
-        key = value.strip().lower().replace(" ", "_").replace("-", "_").replace("&", "_")
+        key = "_".join(value.strip().lower().replace("-", " ").replace("&", " ").split())
         key = _ALIASES.get(key, key)
         try:
             return cls(key)
@@ -145,7 +145,7 @@ def region_data(region: BodyRegion | str) -> RegionData:
 
 
 def limits(region: BodyRegion | str) -> tuple[float, float | None]:
-    """Permissible contact forces of ``region``: (quasi-static [N], transient [N] or None if not permitted)."""
+    """Permissible contact forces of ``region``: (quasi-static [N], transient [N] or None = not permitted)."""
     d = region_data(region)
     return d.quasi_static_force, d.transient_force
 
@@ -187,9 +187,9 @@ def max_relative_speed(
 ) -> float:
     """Largest robot-human relative speed whose contact stays within the limit [m/s] (Annex A energy model).
 
-    The contact energy ``E = F²/(2k) = ½ μ v_rel²`` gives ``v_rel,max = F_max / √(μ k)``; when a contact area is
-    given and the pressure limit governs, ``F_max = min(F_limit, p_max · A)`` with the region's smallest
-    pressure limit (conservative over its specific areas).
+    The contact energy ``E = F²/(2k) = ½ μ v_rel²`` gives ``v_rel,max = F_max / √(μ k)``; when a contact
+    area is given and the pressure limit governs, ``F_max = min(F_limit, p_max · A)`` with the region's
+    smallest pressure limit (conservative over its specific areas).
 
     Args:
         region: Body region hit.

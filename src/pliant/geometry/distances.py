@@ -67,9 +67,7 @@ def _capsule_sphere_kernel(A, B, r, c, ro, prev, d, pa, pb, nrm, tt):  # pragma:
             vx, vy, vz = px - c[j, 0], py - c[j, 1], pz - c[j, 2]
             delta = math.sqrt(vx * vx + vy * vy + vz * vz)
             if delta < NORMAL_EPS:
-                nx, ny, nz = fallback_normal(
-                    prev[i, j, 0], prev[i, j, 1], prev[i, j, 2], ux, uy, uz, 0.0, 0.0, 0.0
-                )
+                nx, ny, nz = fallback_normal(prev[i, j, 0], prev[i, j, 1], prev[i, j, 2], ux, uy, uz, 0.0, 0.0, 0.0)
             else:
                 nx, ny, nz = vx / delta, vy / delta, vz / delta
             d[i, j] = delta - r[i] - ro[j]
@@ -121,9 +119,7 @@ def _capsule_capsule_kernel(A1, B1, r1, A2, B2, r2, prev, d, pa, pb, nrm, tt, ss
             wx, wy, wz = p1x - p2x, p1y - p2y, p1z - p2z
             delta = math.sqrt(wx * wx + wy * wy + wz * wz)
             if delta < NORMAL_EPS:
-                nx, ny, nz = fallback_normal(
-                    prev[i, j, 0], prev[i, j, 1], prev[i, j, 2], ux, uy, uz, vx, vy, vz
-                )
+                nx, ny, nz = fallback_normal(prev[i, j, 0], prev[i, j, 1], prev[i, j, 2], ux, uy, uz, vx, vy, vz)
             else:
                 nx, ny, nz = wx / delta, wy / delta, wz / delta
             d[i, j] = delta - r1[i] - r2[j]

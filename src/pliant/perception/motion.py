@@ -10,7 +10,9 @@ from __future__ import annotations
 
 import math
 from abc import ABC, abstractmethod
+from bisect import bisect_right
 from dataclasses import dataclass, field
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -51,8 +53,15 @@ class Motion(ABC):
         """Velocity [m/s]: (3,) for a scalar ``t`` [s], (T, 3) for a 1-D array of times."""
         return self.state(t)[1]
 
+    def _eval1(self, t: float) -> tuple[FloatArray, FloatArray]:
+        """Position and velocity (3,) at one time; subclasses override it (the per-tick path)."""
+        p, v = self._eval(np.array([t]))
+        return p[0], v[0]
+
     def state(self, t: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """(position [m], velocity [m/s]) at ``t`` [s], both evaluated in one pass."""
+        if isinstance(t, float | int):
+            return self._eval1(float(t))
         ta = np.asarray(t, dtype=np.float64)
         if ta.ndim > 1:
             raise ConfigError(f"t: expected a scalar or a 1-D array of times [s], got shape {ta.shape}")
@@ -78,6 +87,9 @@ class Static(Motion):
     def _eval(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
         n = t.shape[0]
         return np.broadcast_to(self.point, (n, 3)).copy(), np.zeros((n, 3))
+
+    def _eval1(self, t: float) -> tuple[FloatArray, FloatArray]:
+        return self.point.copy(), np.zeros(3)
 
 
 @dataclass(frozen=True)
@@ -139,6 +151,11 @@ class Sinusoid(Motion):
         v = (w * np.sin(arg))[:, None] * self._half
         return p, v
 
+    def _eval1(self, t: float) -> tuple[FloatArray, FloatArray]:
+        w = 2.0 * math.pi * self.frequency
+        arg = w * t + self.phase
+        return self._mid - math.cos(arg) * self._half, (w * math.sin(arg)) * self._half
+
 
 @dataclass(frozen=True)
 class Waypoints(Motion):
@@ -153,6 +170,8 @@ class Waypoints(Motion):
 
     times: FloatArray
     points: FloatArray
+    _tlist: list[float] = field(init=False, repr=False)
+    _delta: FloatArray = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -163,6 +182,8 @@ class Waypoints(Motion):
             raise ConfigError(f"times: expected at least 2 waypoints, got {times.shape[0]}")
         if np.any(np.diff(times) <= 0.0):
             raise ConfigError(f"times: expected strictly increasing waypoint times [s], got {times}")
+        set_(self, "_tlist", [float(x) for x in times])
+        set_(self, "_delta", np.diff(self.points, axis=0))
 
     def _eval(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
         tw = self.times
@@ -171,6 +192,16 @@ class Waypoints(Motion):
         s, ds = min_jerk((t - tw[k]) / dt)
         delta = self.points[k + 1] - self.points[k]
         return self.points[k] + s[:, None] * delta, (ds / dt)[:, None] * delta
+
+    def _eval1(self, t: float) -> tuple[FloatArray, FloatArray]:
+        tw = self._tlist
+        k = min(max(bisect_right(tw, t) - 1, 0), len(tw) - 2)
+        dt = tw[k + 1] - tw[k]
+        u = min(max((t - tw[k]) / dt, 0.0), 1.0)
+        s = u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
+        ds = 30.0 * u * u * (1.0 - u) * (1.0 - u) / dt
+        delta = self._delta[k]
+        return self.points[k] + s * delta, ds * delta
 
 
 @dataclass(frozen=True)
@@ -206,13 +237,18 @@ class Conveyor(Motion):
         v = moving[:, None] * self.belt_velocity
         return p, v
 
+    def _eval1(self, t: float) -> tuple[FloatArray, FloatArray]:
+        elapsed = min(max(t, self.t_start), self.t_stop) - self.t_start
+        moving = self.t_start <= t < self.t_stop
+        return self.start + elapsed * self.belt_velocity, self.belt_velocity * (1.0 if moving else 0.0)
+
 
 @dataclass(frozen=True)
 class Park(Motion):
-    """``motion`` until ``after``, then at ``to``: a jump (``duration = 0``) or a min-jerk blend over ``duration``.
+    """``motion`` until ``after``, then at ``to``: a jump (``duration = 0``) or a min-jerk blend.
 
-    During the blend ``p = (1−s)·m(t) + s·to`` with the min-jerk ``s``; the velocity includes ``ṡ (to − m(t))``,
-    so it stays the exact derivative.
+    During the blend ``p = (1−s)·m(t) + s·to`` with the min-jerk ``s`` over ``duration``; the velocity
+    includes ``ṡ (to − m(t))``, so it stays the exact derivative.
 
     Attributes:
         motion: The motion before parking.
@@ -223,7 +259,7 @@ class Park(Motion):
 
     motion: Motion
     after: float
-    to: FloatArray
+    to: ArrayLike
     duration: float = 0.0
 
     def __post_init__(self) -> None:
@@ -242,5 +278,18 @@ class Park(Motion):
             v[gone] = 0.0
             return p, v
         s, ds = min_jerk((t - self.after) / self.duration)
-        gap = self.to - p
+        gap = np.asarray(self.to) - p
         return p + s[:, None] * gap, (1.0 - s)[:, None] * v + (ds / self.duration)[:, None] * gap
+
+    def _eval1(self, t: float) -> tuple[FloatArray, FloatArray]:
+        to = np.asarray(self.to)
+        if t >= self.after + self.duration:
+            return to.copy(), np.zeros(3)
+        p, v = self.motion._eval1(t)
+        if t < self.after:
+            return p, v
+        u = (t - self.after) / self.duration  # duration > 0 here
+        s = u * u * u * (10.0 + u * (-15.0 + 6.0 * u))
+        ds = 30.0 * u * u * (1.0 - u) * (1.0 - u) / self.duration
+        gap = to - p
+        return p + s * gap, (1.0 - s) * v + ds * gap

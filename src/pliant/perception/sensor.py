@@ -36,7 +36,7 @@ class PerceptionModel:
         rate: Sampling rate [Hz] (> 0); 1000 = every tick of a 1 kHz loop. Samples are taken at the first
             tick at or after each instant ``k / rate``.
         latency: Delay between taking a sample and delivering it [s] (≥ 0).
-        noise_std: Standard deviation of the Gaussian noise on each coordinate of each centre/endpoint [m] (≥ 0).
+        noise_std: Std of the Gaussian noise on each coordinate of each centre and endpoint [m] (≥ 0).
         dropout: Probability that a frame is lost [-], in [0, 1].
         blackouts: Windows ``(start, end)`` [s] in which every frame is lost (start < end).
         seed: Seed of the noise and dropout generator (same seed, same output).
@@ -147,6 +147,7 @@ class Perception:
         self._det_s: BoolArray = np.zeros(0, dtype=bool)
         self._det_c: BoolArray = np.zeros(0, dtype=bool)
         self._started = False
+        self._all_detected = True
         self.frames_taken = 0
         self.frames_dropped = 0
 
@@ -154,13 +155,23 @@ class Perception:
         vel = truth.sphere_velocities
         assert vel is not None  # Obstacles fills zeros
         s, c = self._det_s, self._det_c
-        centers, a, b = truth.sphere_centers[s], truth.capsule_A[c], truth.capsule_B[c]
+        if self._all_detected:  # no copy needed: Obstacles arrays are never written to
+            centers, a, b, radii, cradii = (
+                truth.sphere_centers,
+                truth.capsule_A,
+                truth.capsule_B,
+                truth.sphere_radii,
+                truth.capsule_radii,
+            )
+        else:
+            centers, a, b = truth.sphere_centers[s], truth.capsule_A[c], truth.capsule_B[c]
+            radii, cradii, vel = truth.sphere_radii[s], truth.capsule_radii[c], vel[s]
         if noise is not None:
             ns, nc = centers.shape[0], a.shape[0]
             centers = centers + noise[:ns]
             a = a + noise[ns : ns + nc]
             b = b + noise[ns + nc :]
-        return _Frame(t, centers, truth.sphere_radii[s], vel[s], a, b, truth.capsule_radii[c])
+        return _Frame(t, centers, radii, vel, a, b, cradii)
 
     def _take(self, t: float, truth: Obstacles) -> _Frame | None:
         """Sample the truth at ``t``; None when the frame is lost."""
@@ -190,6 +201,7 @@ class Perception:
             self._started = True
             self._det_s = _mask(self._det_s_in, truth.n_spheres, "detected_spheres")
             self._det_c = _mask(self._det_c_in, truth.n_capsules, "detected_capsules")
+            self._all_detected = bool(self._det_s.all() and self._det_c.all())
         elif truth.n_spheres != self._det_s.shape[0] or truth.n_capsules != self._det_c.shape[0]:
             raise ConfigError(
                 f"truth: expected a fixed slot layout of {self._det_s.shape[0]} spheres and "

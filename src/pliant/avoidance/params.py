@@ -1,0 +1,87 @@
+"""Parameters of the full-body avoidance signal (paper eqs. 11-14, spec Secs. 2, 7 and 11)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+from pliant.errors import ConfigError
+
+LawName = Literal["B'", "A", "L"]
+#: Law codes used inside the numba kernel.
+LAW_CODES: dict[str, int] = {"B'": 0, "A": 1, "L": 2}
+#: Self-collision pairs (1-based capsule indices C1..C6, spec Sec. 2.5): upper arm {C1, C2} vs hand {C5, C6}.
+DEFAULT_SELF_PAIRS: tuple[tuple[int, int], ...] = ((1, 5), (1, 6), (2, 5), (2, 6))
+
+
+@dataclass(frozen=True, slots=True)
+class AvoidanceParams:
+    """Avoidance signal parameters; the capsule weights come from the robot's ``CapsuleCover``.
+
+    Attributes:
+        kappa: Gain κ of eq. (14) (its unit depends on the law) [paper: 8].
+        rho: Reference level ρ of the metric and saturation distance d_max [m] [paper: 0.38].
+        d_min: Distance floor that keeps m > 0 at and inside contact [m] (spec Sec. 2.2).
+        influence: Influence distance of spheres and capsules [m]; ``None`` means ρ. A pair's distance is
+            scaled ``d' = d ρ / influence`` before saturation at ρ, so it is active for ``d < influence``.
+            Planes use ``Obstacles.plane_influence`` (NaN there falls back to this value).
+        law: ``"B'"`` (default, denominator ``1 + |ξ| ||q̇_c||^2``), ``"A"`` (PPC pseudo-inverse) or ``"L"``
+            (the printed eq. 14, one-sided; reproduction only: its denominator can turn negative).
+        lambda_c: Regulariser λ_c of law A, in the units of ||q̇_c|| = ||∂m/∂q|| [m/rad].
+        velocity_fraction: q̇_obs is scaled uniformly so that ``|q̇_obs,k| <= fraction * limit_k``.
+        self_collision: Add the robot's own capsules as virtual obstacles (spec Sec. 2.5).
+        self_pairs: Unordered capsule pairs (1-based) used when ``self_collision`` is on.
+        obstacle_slots: Fixed number of obstacle slots N of eq. (11); absent slots count as H = ρ so that m
+            does not jump when obstacles appear (spec Sec. 2.1). 0 means N = number of obstacles present.
+        saturation: ``"hard"`` (``min(d, ρ)``, default) or ``"soft"`` (softplus with steepness ``beta``).
+        beta: Steepness of the soft saturation [1/m].
+    """
+
+    kappa: float = 8.0
+    rho: float = 0.38
+    d_min: float = 1e-3
+    influence: float | None = None
+    law: LawName = "B'"
+    lambda_c: float = 0.1
+    velocity_fraction: float = 0.5
+    self_collision: bool = False
+    self_pairs: tuple[tuple[int, int], ...] = DEFAULT_SELF_PAIRS
+    obstacle_slots: int = 0
+    saturation: Literal["hard", "soft"] = "hard"
+    beta: float = 50.0
+
+    def __post_init__(self) -> None:
+        for name in ("kappa", "rho", "d_min", "lambda_c", "velocity_fraction", "beta"):
+            value = getattr(self, name)
+            if not isinstance(value, int | float) or not math.isfinite(value) or value <= 0.0:
+                raise ConfigError(f"AvoidanceParams.{name}: expected a finite number > 0, got {value!r}")
+        if self.d_min >= self.rho:
+            raise ConfigError(f"AvoidanceParams.d_min: expected d_min < rho = {self.rho}, got {self.d_min}")
+        if self.influence is not None and (not math.isfinite(self.influence) or self.influence <= 0.0):
+            raise ConfigError(
+                f"AvoidanceParams.influence: expected None or a finite number > 0 [m], got {self.influence!r}"
+            )
+        if self.law not in LAW_CODES:
+            raise ConfigError(f"AvoidanceParams.law: expected one of {sorted(LAW_CODES)}, got {self.law!r}")
+        if self.saturation not in ("hard", "soft"):
+            raise ConfigError(f"AvoidanceParams.saturation: expected 'hard' or 'soft', got {self.saturation!r}")
+        if not isinstance(self.obstacle_slots, int) or self.obstacle_slots < 0:
+            raise ConfigError(f"AvoidanceParams.obstacle_slots: expected an int >= 0, got {self.obstacle_slots!r}")
+        pairs = tuple(tuple(p) for p in self.self_pairs)
+        for p in pairs:
+            if len(p) != 2 or not all(isinstance(k, int) and k >= 1 for k in p) or p[0] == p[1]:
+                raise ConfigError(f"AvoidanceParams.self_pairs: expected pairs of distinct 1-based ints, got {p!r}")
+        if len({frozenset(p) for p in pairs}) != len(pairs):
+            raise ConfigError(f"AvoidanceParams.self_pairs: each unordered pair once, got {pairs!r}")
+        object.__setattr__(self, "self_pairs", pairs)
+
+    @property
+    def default_influence(self) -> float:
+        """Influence distance of spheres and capsules [m] (ρ unless set)."""
+        return self.rho if self.influence is None else float(self.influence)
+
+    @property
+    def law_code(self) -> int:
+        """Integer code of :attr:`law` for the kernel."""
+        return LAW_CODES[self.law]

@@ -1,0 +1,222 @@
+"""The per-tick entry point: ``AvoidanceField.evaluate(kin, obstacles) -> AvoidanceSignal`` (eqs. 6, 11-14)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from pliant._validate import as_array
+from pliant.avoidance.kernel import (
+    N_SCALARS,
+    S_BEST_I,
+    S_BEST_J,
+    S_CONTACT,
+    S_DMIN,
+    S_DROPPED,
+    S_M,
+    S_PRINTED,
+    S_SAT,
+    avoidance_kernel,
+)
+from pliant.avoidance.params import AvoidanceParams
+from pliant.errors import ConfigError, ShapeError
+from pliant.geometry.obstacles import Obstacles
+from pliant.robot.kinematics import Kinematics
+
+FloatArray = NDArray[np.float64]
+_EMPTY2 = np.zeros((0, 0))
+_EMPTY3 = np.zeros((0, 0, 0))
+_NO_PAIRS = np.zeros((0, 3), np.int64)
+
+
+@dataclass(frozen=True, slots=True)
+class AvoidanceSignal:
+    """The avoidance output of one tick.
+
+    Attributes:
+        m: Metric of eqs. (11)-(13) on saturated/floored distances [m], in (0, ρ].
+        dm_dq: q̇_c = (∂m/∂q)ᵀ [m/rad], shape (n,).
+        dq_obs: Avoidance joint velocity of eq. (14), after uniform saturation [rad/s], shape (n,).
+        v_obs: ``J q̇_obs`` (eq. 6), flange twist [m/s; rad/s], shape (6,).
+        d_min: True signed minimum distance over all pairs [m] (not floored or saturated; +inf if none).
+        closest: ``(capsule index, kind, obstacle row)`` of that pair; kind is ``"sphere"``, ``"plane"``,
+            ``"capsule"`` or ``"self"`` (row = the other robot capsule, 0-based), ``(-1, "none", -1)`` if none.
+            Rows index the ``Obstacles`` as given (dropped rows keep their place).
+        capsule_min_distance: True minimum distance per capsule [m] (+inf if none), shape (C,).
+        dropped: Obstacle rows skipped as invalid (non-finite values, negative radius, zero normal).
+        denominator_min: The printed law's ``1 + ξ ||q̇_c||²`` this tick (negative: L would push inwards).
+        contact: Any true distance <= 0.
+        saturated: q̇_obs was scaled down to the velocity bound.
+    """
+
+    m: float
+    dm_dq: FloatArray
+    dq_obs: FloatArray
+    v_obs: FloatArray
+    d_min: float
+    closest: tuple[int, str, int]
+    capsule_min_distance: FloatArray
+    dropped: int
+    denominator_min: float
+    contact: bool
+    saturated: bool
+
+
+@dataclass(frozen=True, slots=True)
+class PairTable:
+    """Every pair's true distance and its gradient (diagnostics and tests; not computed per tick).
+
+    Attributes:
+        distance: d_ij [m], shape (C, columns); +inf for dropped rows and non-pairs.
+        gradient: ∂d_ij/∂q [m/rad], shape (C, columns, n); zero where ``distance`` is +inf.
+        kinds: Kind of each column (``"sphere"``, ``"plane"``, ``"capsule"``, ``"self"``).
+        rows: Obstacle row (or robot capsule for ``"self"``) of each column.
+    """
+
+    distance: FloatArray
+    gradient: FloatArray
+    kinds: tuple[str, ...]
+    rows: tuple[int, ...]
+
+
+class AvoidanceField:
+    """Computes the avoidance signal every tick with preallocated buffers (one numba call).
+
+    Holds the previous tick's normals for the coincident-point fallback of spec Sec. 3.1.
+
+    Args:
+        params: Avoidance parameters.
+        velocity_limits: Joint velocity limits [rad/s], shape (n,).
+
+    Raises:
+        ConfigError: a limit is not positive.
+    """
+
+    def __init__(self, params: AvoidanceParams, velocity_limits: ArrayLike) -> None:
+        lim = as_array(velocity_limits, (None,), "velocity_limits")
+        if np.any(lim <= 0.0):
+            raise ConfigError(f"velocity_limits: expected positive limits [rad/s], got {lim}")
+        self.params = params
+        self.velocity_limits = lim.copy()
+        self._vmax = np.ascontiguousarray(params.velocity_fraction * lim)
+        self._fp = np.array(
+            [
+                params.rho,
+                params.d_min,
+                params.kappa,
+                params.lambda_c,
+                params.default_influence,
+                params.beta,
+                float(params.law_code),
+                float(params.obstacle_slots),
+                1.0 if params.saturation == "soft" else 0.0,
+            ]
+        )
+        self._n = lim.shape[0]
+        self._C = -1
+        self._pairs = _NO_PAIRS
+        self._self_rows: tuple[int, ...] = ()
+        self._out = np.zeros(0)
+        self._prev = np.zeros((0, 0, 3))
+
+    def _setup(self, c: int) -> None:
+        """(Re)allocate the buffers for C capsules and build the self-collision pair list."""
+        n = self._n
+        self._C = c
+        self._out = np.zeros(2 * n + 6 + c + N_SCALARS)
+        o = self._out
+        self._views = (o[0:n], o[n : 2 * n], o[2 * n : 2 * n + 6], o[2 * n + 6 : 2 * n + 6 + c])
+        self._s0 = 2 * n + 6 + c
+        if self.params.self_collision:
+            pairs = [(a - 1, b - 1) if a < b else (b - 1, a - 1) for a, b in self.params.self_pairs]
+            if max(max(p) for p in pairs) >= c:
+                raise ConfigError(f"self_pairs: expected capsule indices <= {c}, got {self.params.self_pairs}")
+            cols = sorted({b for _, b in pairs})
+            self._pairs = np.array([(a, b, cols.index(b)) for a, b in pairs], np.int64)
+            self._self_rows = tuple(cols)
+        else:
+            self._pairs, self._self_rows = _NO_PAIRS, ()
+
+    def _run(self, kin: Kinematics, ob: Obstacles, d_tab: FloatArray, g_tab: FloatArray) -> None:
+        caps = kin.capsules
+        c = caps.A.shape[0]
+        if c != self._C:
+            self._setup(c)
+        if caps.J_A.shape[2] != self._n:
+            raise ShapeError(f"capsule Jacobians: expected {self._n} joints, got {caps.J_A.shape[2]}")
+        cols = ob.sphere_centers.shape[0] + ob.plane_points.shape[0] + ob.capsule_A.shape[0]
+        cols += len(self._self_rows)
+        if self._prev.shape[0] != c or self._prev.shape[1] != cols:
+            self._prev = np.zeros((c, cols, 3))  # obstacle set changed: forget old normals
+        avoidance_kernel(
+            caps.A, caps.B, caps.J_A, caps.J_B, caps.radius, caps.weight, kin.J,
+            ob.sphere_centers, ob.sphere_radii, ob.sphere_velocities,
+            ob.plane_points, ob.plane_normals, ob.plane_influence,
+            ob.capsule_A, ob.capsule_B, ob.capsule_radii,
+            self._pairs, self._fp, self._vmax, self._prev, self._out, d_tab, g_tab,
+        )  # fmt: skip
+
+    def evaluate(self, kin: Kinematics, obstacles: Obstacles) -> AvoidanceSignal:
+        """The avoidance signal for this tick (distances, eqs. 11-13, eq. 14, eq. 6).
+
+        Invalid obstacle rows are skipped and counted (same rules as ``Obstacles.sanitized``).
+
+        Args:
+            kin: This tick's kinematics (capsule endpoints and Jacobians, flange Jacobian).
+            obstacles: The obstacles seen this tick.
+
+        Returns:
+            The signal; its arrays are fresh copies (the field's buffers are reused next tick).
+        """
+        self._run(kin, obstacles, _EMPTY2, _EMPTY3)
+        o, s0 = self._out, self._s0
+        dm, dq, v, cm = self._views
+        bi, bj = int(o[s0 + S_BEST_I]), int(o[s0 + S_BEST_J])
+        return AvoidanceSignal(
+            float(o[s0 + S_M]),
+            dm.copy(),
+            dq.copy(),
+            v.copy(),
+            float(o[s0 + S_DMIN]),
+            self._closest(bi, bj, obstacles),
+            cm.copy(),
+            int(o[s0 + S_DROPPED]),
+            float(o[s0 + S_PRINTED]),
+            bool(o[s0 + S_CONTACT] > 0.0),
+            bool(o[s0 + S_SAT] > 0.0),
+        )
+
+    def pair_table(self, kin: Kinematics, obstacles: Obstacles) -> PairTable:
+        """Every pair's true distance and ∂d/∂q from the same kernel (diagnostics, tests)."""
+        c, n = kin.capsules.count, self._n
+        if c != self._C:
+            self._setup(c)
+        ob = obstacles
+        kinds = ("sphere",) * ob.n_spheres + ("plane",) * ob.n_planes + ("capsule",) * ob.n_capsules
+        rows = tuple(range(ob.n_spheres)) + tuple(range(ob.n_planes)) + tuple(range(ob.n_capsules))
+        kinds += ("self",) * len(self._self_rows)
+        rows += self._self_rows
+        d_tab, g_tab = np.empty((c, len(kinds))), np.empty((c, len(kinds), n))
+        self._run(kin, ob, d_tab, g_tab)
+        return PairTable(d_tab, g_tab, kinds, rows)
+
+    def _closest(self, bi: int, bj: int, ob: Obstacles) -> tuple[int, str, int]:
+        if bi < 0:
+            return (-1, "none", -1)
+        ns, npl, nk = ob.n_spheres, ob.n_planes, ob.n_capsules
+        if bj < ns:
+            return (bi, "sphere", bj)
+        if bj < ns + npl:
+            return (bi, "plane", bj - ns)
+        if bj < ns + npl + nk:
+            return (bi, "capsule", bj - ns - npl)
+        return (bi, "self", self._self_rows[bj - ns - npl - nk])
+
+
+def is_finite_signal(sig: AvoidanceSignal) -> bool:
+    """True when every number in the signal is finite (``d_min`` may be +inf without obstacles)."""
+    arrays_ok = all(np.all(np.isfinite(a)) for a in (sig.dm_dq, sig.dq_obs, sig.v_obs))
+    return arrays_ok and math.isfinite(sig.m) and math.isfinite(sig.denominator_min)

@@ -1,0 +1,207 @@
+"""A scene of scripted obstacles: named tracks, an optional human worker and the workbench plane.
+
+:meth:`ObstacleScene.truth` gives every body (detected or not) for the simulator's mocap bodies and for
+the true clearance; :meth:`ObstacleScene.perceived` gives what the controller sees through a
+:class:`~pliant.perception.sensor.Perception`. Slot order is fixed: sphere rows are the sphere tracks in the
+order given, then the human's spheres; capsule rows are the capsule tracks in order. In ``perceived`` the
+undetected rows are left out, and the remaining rows keep their relative order.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from pliant._validate import as_array
+from pliant.analysis.iso15066 import BodyRegion, effective_mass, stiffness
+from pliant.errors import ConfigError
+from pliant.geometry.obstacles import WORKBENCH_INFLUENCE, Obstacles
+from pliant.perception.human import HumanWorker
+from pliant.perception.motion import Motion
+from pliant.perception.sensor import Perception, PerceptionModel
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ObstacleTrack:
+    """One scripted obstacle: a sphere, or a capsule translating rigidly with its centre.
+
+    Attributes:
+        name: Unique name of the track.
+        motion: Trajectory of the centre.
+        radius: Radius [m] (≥ 0).
+        detected: Whether the perception sees it (False: it exists physically, the controller never sees it).
+        region: ISO/TS 15066 body region if the body stands for a human part, else None.
+        segment: For a capsule, the vector from endpoint A to endpoint B [m], (3,); None for a sphere.
+    """
+
+    name: str
+    motion: Motion
+    radius: float
+    detected: bool = True
+    region: BodyRegion | None = None
+    segment: FloatArray | None = None
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        if not isinstance(self.name, str) or not self.name:
+            raise ConfigError(f"name: expected a non-empty string, got {self.name!r}")
+        if not isinstance(self.motion, Motion):
+            raise ConfigError(f"motion: expected a Motion, got {type(self.motion).__name__}")
+        r = float(self.radius)
+        if not (math.isfinite(r) and r >= 0.0):
+            raise ConfigError(f"radius of {self.name!r}: expected a finite radius >= 0 m, got {self.radius!r}")
+        set_(self, "radius", r)
+        if not isinstance(self.detected, bool | np.bool_):
+            raise ConfigError(f"detected: expected a bool, got {self.detected!r}")
+        if self.region is not None:
+            set_(self, "region", BodyRegion.parse(self.region))
+        if self.segment is not None:
+            set_(self, "segment", as_array(self.segment, (3,), "segment"))
+
+    @property
+    def is_capsule(self) -> bool:
+        return self.segment is not None
+
+
+class ObstacleScene:
+    """Tracks + an optional :class:`HumanWorker` + the workbench plane, evaluated as :class:`Obstacles`.
+
+    Args:
+        tracks: The scripted obstacles (unique names).
+        human: A human worker, or None.
+        human_detected: Whether the perception sees the human (all spheres) or not at all.
+        human_undetected: Names of human spheres the perception misses even when it sees the human
+            (e.g. ``("right_hand",)``: the paper's deactivated wrist sphere, Fig. 9).
+        workbench_height: Height of the workbench plane z = h [m], or None for no plane.
+        workbench_influence: Influence distance of the plane [m] (spec §11).
+        perception: Sensor model used by :meth:`perceived`.
+    """
+
+    def __init__(
+        self,
+        tracks: Sequence[ObstacleTrack] = (),
+        human: HumanWorker | None = None,
+        *,
+        human_detected: bool = True,
+        human_undetected: Sequence[str] = (),
+        workbench_height: float | None = 0.0,
+        workbench_influence: float = WORKBENCH_INFLUENCE,
+        perception: PerceptionModel | None = None,
+    ) -> None:
+        tracks = tuple(tracks)
+        for tr in tracks:
+            if not isinstance(tr, ObstacleTrack):
+                raise ConfigError(f"tracks: expected ObstacleTrack items, got {type(tr).__name__}")
+        names = [tr.name for tr in tracks]
+        if human is not None:
+            names += [f"human/{n}" for n in human.names]
+        if len(set(names)) != len(names):
+            raise ConfigError(f"tracks: expected unique names, got {names}")
+        self.tracks = tracks
+        self.human = human
+        self._spheres = tuple(tr for tr in tracks if not tr.is_capsule)
+        self._capsules = tuple(tr for tr in tracks if tr.is_capsule)
+        n_tr = len(self._spheres)
+        n_h = human.n_spheres if human is not None else 0
+        self.sphere_names: tuple[str, ...] = tuple(tr.name for tr in self._spheres) + tuple(
+            f"human/{n}" for n in (human.names if human is not None else ())
+        )
+        self.capsule_names: tuple[str, ...] = tuple(tr.name for tr in self._capsules)
+        self.sphere_regions: tuple[BodyRegion | None, ...] = tuple(tr.region for tr in self._spheres) + (
+            human.regions if human is not None else ()
+        )
+        human_seen = [human_detected] * n_h
+        for name in human_undetected:
+            if human is None or name not in human.names:
+                known = human.names if human is not None else ()
+                raise ConfigError(f"human_undetected: expected names of human spheres {known}, got {name!r}")
+            human_seen[human.names.index(name)] = False
+        self.detected_spheres = np.array([tr.detected for tr in self._spheres] + human_seen, dtype=bool)
+        self.detected_capsules = np.array([tr.detected for tr in self._capsules], dtype=bool)
+        self._radii = np.concatenate(
+            [np.array([tr.radius for tr in self._spheres]), human.radii if human is not None else np.zeros(0)]
+        )
+        self._cradii = np.array([tr.radius for tr in self._capsules])
+        self._segments = np.array([tr.segment for tr in self._capsules]).reshape(-1, 3)
+        self._n_tr = n_tr
+        if workbench_height is None:
+            self._plane = Obstacles()
+        else:
+            h = float(workbench_height)
+            if not math.isfinite(h):
+                raise ConfigError(f"workbench_height: expected a finite height [m], got {workbench_height!r}")
+            self._plane = Obstacles.workbench(h, workbench_influence)
+        self.perception_model = perception if perception is not None else PerceptionModel()
+        self.perception = Perception(self.perception_model, self.detected_spheres, self.detected_capsules)
+
+    # -- evaluation -----------------------------------------------------------------------------
+    def truth(self, t: float) -> Obstacles:
+        """Every body at time ``t`` [s], detected or not (fixed slots; see the module docstring)."""
+        n = self._radii.shape[0]
+        centers = np.empty((n, 3))
+        vel = np.empty((n, 3))
+        # One call per scripted track (a handful); the human's 17 spheres come in one vectorised call.
+        for i, tr in enumerate(self._spheres):
+            centers[i], vel[i] = tr.motion.state(t)
+        if self.human is not None:
+            hc, _, hv = self.human.spheres(t)
+            centers[self._n_tr :] = hc
+            vel[self._n_tr :] = hv
+        k = len(self._capsules)
+        mid = np.empty((k, 3))
+        for i, tr in enumerate(self._capsules):
+            mid[i] = tr.motion.state(t)[0]
+        half = 0.5 * self._segments
+        pl = self._plane
+        return Obstacles(
+            sphere_centers=centers,
+            sphere_radii=self._radii,
+            sphere_velocities=vel,
+            plane_points=pl.plane_points,
+            plane_normals=pl.plane_normals,
+            plane_influence=pl.plane_influence,
+            capsule_A=mid - half,
+            capsule_B=mid + half,
+            capsule_radii=self._cradii,
+            timestamp=float(t),
+        )
+
+    def perceived(self, t: float, truth: Obstacles | None = None) -> Obstacles:
+        """What the controller sees at ``t`` [s] (call once per tick, ``t`` non-decreasing).
+
+        Args:
+            t: Time [s].
+            truth: :meth:`truth` at ``t`` if already computed this tick (saves a second evaluation).
+        """
+        return self.perception.step(t, self.truth(t) if truth is None else truth)
+
+    def reset(self) -> None:
+        """Restart the perception (its buffers and random stream)."""
+        self.perception.reset()
+
+    # -- data -----------------------------------------------------------------------------------
+    def sphere_index(self, name: str) -> int:
+        """Truth slot of the sphere called ``name`` (human spheres are ``"human/<name>"``)."""
+        try:
+            return self.sphere_names.index(name)
+        except ValueError:
+            raise ConfigError(f"sphere name: expected one of {self.sphere_names}; got {name!r}") from None
+
+    def perceived_index(self, name: str) -> int:
+        """Slot of sphere ``name`` in :meth:`perceived` (raises if the sensor does not see it)."""
+        i = self.sphere_index(name)
+        if not self.detected_spheres[i]:
+            raise ConfigError(f"sphere {name!r} is undetected: it has no slot in the perceived obstacles")
+        return int(self.detected_spheres[:i].sum())
+
+    def contact_model(self) -> tuple[FloatArray, FloatArray]:
+        """ISO/TS 15066 effective mass [kg] and stiffness [N/m] per truth sphere slot (NaN if no region)."""
+        m = np.array([effective_mass(r) if r is not None else np.nan for r in self.sphere_regions])
+        k = np.array([stiffness(r) if r is not None else np.nan for r in self.sphere_regions])
+        return m, k
