@@ -150,7 +150,11 @@ class Demonstration:
         def pick(names: tuple[str, ...]) -> F64:
             return data[:, [cols.index(c) for c in names]]
 
-        kw: dict[str, F64] = {"t": pick(("t",))[:, 0], "position": pick(_CSV_BASE[1:4]), "quaternion": pick(_CSV_BASE[4:])}
+        kw: dict[str, F64] = {
+            "t": pick(("t",))[:, 0],
+            "position": pick(_CSV_BASE[1:4]),
+            "quaternion": pick(_CSV_BASE[4:]),
+        }
         for name, names in _CSV_OPT.items():
             if all(c in cols for c in names):
                 kw[name] = pick(names)

@@ -68,31 +68,31 @@ def _perp_unit(v: F64, pref: F64) -> F64:
 @njit(cache=True)
 def rotation_between_nb(n_d: F64, n: F64, method: int, n_wb: F64, out: F64) -> int:
     """Rotation ``R`` with ``R n_d = n`` for unit vectors (``method`` 2 = rot-wb, 3 = rot-min) into ``out``."""
-    dot = n_d @ n
-    if dot > 1.0 - 1e-12:
+    dot = n_d[0] * n[0] + n_d[1] * n[1] + n_d[2] * n[2]
+    cr = np.cross(n_d, n)
+    sk = math.sqrt(cr @ cr)
+    if sk < 1e-12 and dot > 0.0:
         out[:, :] = np.eye(3)
-        return 0
-    if dot < -1.0 + 1e-12:
-        # Anti-parallel: π about the axis ⊥ n_d closest to the workbench normal (spec §4.3).
-        _rodrigues(_perp_unit(n_d, n_wb), math.pi, out)
         return 0
     status = 0
     if method == SCALE_ROT_WB:
+        # Every axis k ⊥ p = (n − n_d)/‖n − n_d‖ maps n_d to n; take the one closest to n_wb.
         p = n - n_d
         p = p / math.sqrt(p @ p)
         k = n_wb - (p @ n_wb) * p
         nk = math.sqrt(k @ k)
-        if nk >= 1e-9:
+        if nk >= 1e-6:  # below, k loses digits to cancellation: fall back to rot-min
             k = k / nk
             a = n_d - (k @ n_d) * k
             b = n - (k @ n) * k
-            th = math.atan2(k @ np.cross(a, b), a @ b)
-            _rodrigues(k, th, out)
+            _rodrigues(k, math.atan2(k @ np.cross(a, b), a @ b), out)
             return 0
         status = WB_FALLBACK
-    k = np.cross(n_d, n)
-    sk = math.sqrt(k @ k)
-    _rodrigues(k / sk, math.atan2(sk, dot), out)
+    if sk < 1e-12:
+        # Anti-parallel: π about the axis ⊥ n_d closest to the workbench normal (AUTH returns I here).
+        _rodrigues(_perp_unit(n_d, n_wb), math.pi, out)
+    else:
+        _rodrigues(cr / sk, math.atan2(sk, dot), out)
     return status
 
 

@@ -234,3 +234,29 @@ def capsule_capsule(
     prev = _prev(prev_normals, a1.shape[0], a2.shape[0])
     _capsule_capsule_kernel(a1, b1, r1, a2, b2, r2, prev, d, pa, pb, nrm, t, s)
     return PairDistances(d, pa, pb, nrm, t, s)
+
+
+def capsule_sphere_distance_unchecked(
+    A: FloatArray, B: FloatArray, radius: FloatArray, centers: FloatArray, sphere_radii: FloatArray
+) -> FloatArray:
+    """Signed distances (C, N) only, for trusted float64 inputs of consistent shapes (no validation).
+
+    For per-tick recordings (true clearance in the simulator), where the validated
+    :func:`capsule_sphere` would cost more than the kernel itself.
+    """
+    c, n = A.shape[0], centers.shape[0]
+    d, pa, pb, nrm, t = _outputs(c, n)
+    _capsule_sphere_kernel(A, B, radius, centers, sphere_radii, np.zeros((c, n, 3)), d, pa, pb, nrm, t)
+    return d
+
+
+@njit(cache=True)
+def geom_capsule_endpoints(geom_xpos, geom_xmat, geom_ids, half_lengths, A, B):  # pragma: no cover - jitted
+    """Endpoints of MuJoCo capsule geoms (centre +- half length along the geom z axis), into A and B."""
+    for i in range(geom_ids.shape[0]):
+        g = geom_ids[i]
+        h = half_lengths[i]
+        for r in range(3):
+            axis = geom_xmat[g, 3 * r + 2]
+            A[i, r] = geom_xpos[g, r] - h * axis
+            B[i, r] = geom_xpos[g, r] + h * axis

@@ -80,6 +80,38 @@ class Obstacles:
 
     # -- constructors ---------------------------------------------------------------------------
     @classmethod
+    def trusted(
+        cls,
+        sphere_centers: FloatArray,
+        sphere_radii: FloatArray,
+        sphere_velocities: FloatArray,
+        plane_points: FloatArray,
+        plane_normals: FloatArray,
+        plane_influence: FloatArray,
+        capsule_A: FloatArray,
+        capsule_B: FloatArray,
+        capsule_radii: FloatArray,
+        timestamp: float | None,
+    ) -> Obstacles:
+        """Build without validation, for internal producers whose arrays are float64 with consistent shapes.
+
+        Perception makes one of these per control tick; validation would cost ~14 us of the tick.
+        """
+        obj = object.__new__(cls)
+        set_ = object.__setattr__
+        set_(obj, "sphere_centers", sphere_centers)
+        set_(obj, "sphere_radii", sphere_radii)
+        set_(obj, "sphere_velocities", sphere_velocities)
+        set_(obj, "plane_points", plane_points)
+        set_(obj, "plane_normals", plane_normals)
+        set_(obj, "plane_influence", plane_influence)
+        set_(obj, "capsule_A", capsule_A)
+        set_(obj, "capsule_B", capsule_B)
+        set_(obj, "capsule_radii", capsule_radii)
+        set_(obj, "timestamp", timestamp)
+        return obj
+
+    @classmethod
     def none(cls) -> Obstacles:
         """No obstacles at all."""
         return cls()

@@ -122,11 +122,30 @@ def _skew(v: F64) -> F64:
 
 
 @njit(cache=True)
+def _mm3(a: F64, b: F64) -> F64:
+    # Hand-written 3×3 product: numba's ``@`` calls BLAS, which costs ~0.3 µs per call at this size.
+    out = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            out[i, j] = a[i, 0] * b[0, j] + a[i, 1] * b[1, j] + a[i, 2] * b[2, j]
+    return out
+
+
+@njit(cache=True)
+def mv3_nb(a: F64, v: F64) -> F64:
+    """3×3 matrix times 3-vector without BLAS (cheap inside other kernels)."""
+    out = np.empty(3)
+    for i in range(3):
+        out[i] = a[i, 0] * v[0] + a[i, 1] * v[1] + a[i, 2] * v[2]
+    return out
+
+
+@njit(cache=True)
 def jr_nb(e: F64) -> F64:
     """``J_r(e) = I − a S(e) + b S(e)²`` (spec §0); maps ``−ė`` to ω for ``Q = exp(−½e) ⊗ Q_g``."""
     a, b, _, _, _ = _jr_coeffs(math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]))
     s = _skew(e)
-    return np.eye(3) - a * s + b * (s @ s)
+    return np.eye(3) - a * s + b * _mm3(s, s)
 
 
 @njit(cache=True)
@@ -134,7 +153,7 @@ def jr_inv_nb(e: F64) -> F64:
     """``J_r(e)⁻¹ = I + ½ S(e) + c S(e)²`` (spec §0); singular only at ‖e‖ = 2π."""
     _, _, c, _, _ = _jr_coeffs(math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]))
     s = _skew(e)
-    return np.eye(3) + 0.5 * s + c * (s @ s)
+    return np.eye(3) + 0.5 * s + c * _mm3(s, s)
 
 
 @njit(cache=True)
@@ -144,7 +163,7 @@ def jr_dot_nb(e: F64, de: F64) -> F64:
     ede = e[0] * de[0] + e[1] * de[1] + e[2] * de[2]
     s = _skew(e)
     sd = _skew(de)
-    return -ap * ede * s - a * sd + bp * ede * (s @ s) + b * (sd @ s + s @ sd)
+    return -ap * ede * s - a * sd + bp * ede * _mm3(s, s) + b * (_mm3(sd, s) + _mm3(s, sd))
 
 
 @njit(cache=True)
@@ -266,19 +285,20 @@ def rotmat_to_quat(rot: ArrayLike) -> F64:
         raise ShapeError(f"rot: expected shape (..., 3, 3), got {m.shape}")
     tr = m[..., 0, 0] + m[..., 1, 1] + m[..., 2, 2]
     # Four candidate formulas; pick per matrix the one with the largest (best conditioned) pivot.
+    d21, d02, d10 = m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]
+    s01, s02, s12 = m[..., 0, 1] + m[..., 1, 0], m[..., 0, 2] + m[..., 2, 0], m[..., 1, 2] + m[..., 2, 1]
+    p0, p1 = 1 + tr, 1 + 2 * m[..., 0, 0] - tr
+    p2, p3 = 1 + 2 * m[..., 1, 1] - tr, 1 + 2 * m[..., 2, 2] - tr
     cands = np.stack(
         (
-            np.stack((1 + tr, m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]), -1),
-            np.stack((m[..., 2, 1] - m[..., 1, 2], 1 + 2 * m[..., 0, 0] - tr, m[..., 0, 1] + m[..., 1, 0],
-                      m[..., 0, 2] + m[..., 2, 0]), -1),
-            np.stack((m[..., 0, 2] - m[..., 2, 0], m[..., 0, 1] + m[..., 1, 0], 1 + 2 * m[..., 1, 1] - tr,
-                      m[..., 1, 2] + m[..., 2, 1]), -1),
-            np.stack((m[..., 1, 0] - m[..., 0, 1], m[..., 0, 2] + m[..., 2, 0], m[..., 1, 2] + m[..., 2, 1],
-                      1 + 2 * m[..., 2, 2] - tr), -1),
+            np.stack((p0, d21, d02, d10), -1),
+            np.stack((d21, p1, s01, s02), -1),
+            np.stack((d02, s01, p2, s12), -1),
+            np.stack((d10, s02, s12, p3), -1),
         ),
         axis=-2,
-    )  # fmt: skip
-    pivots = np.stack((1 + tr, 1 + 2 * m[..., 0, 0] - tr, 1 + 2 * m[..., 1, 1] - tr, 1 + 2 * m[..., 2, 2] - tr), -1)
+    )
+    pivots = np.stack((p0, p1, p2, p3), -1)
     k = np.argmax(pivots, axis=-1)
     q = np.take_along_axis(cands, k[..., None, None], axis=-2)[..., 0, :]
     q = q / np.linalg.norm(q, axis=-1, keepdims=True)
