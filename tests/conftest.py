@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import settings
 
-settings.register_profile("ci", derandomize=True, deadline=None, max_examples=100, print_blob=True)
+settings.register_profile("ci", derandomize=True, deadline=None, max_examples=100, print_blob=True, database=None)
 settings.load_profile("ci")
 
 

@@ -36,9 +36,7 @@ def as_array(
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
         raise ShapeError(f"{name}: expected a numeric array of shape {_fmt(shape)}, got {value!r}") from exc
-    if arr.ndim != len(shape) or any(
-        s is not None and s != a for s, a in zip(shape, arr.shape, strict=False)
-    ):
+    if arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape, strict=False)):
         raise ShapeError(f"{name}: expected shape {_fmt(shape)}, got {arr.shape}")
     if finite and not np.all(np.isfinite(arr)):
         raise NonFiniteError(f"{name}: expected finite values, got NaN or inf in {np.array2string(arr)}")
@@ -46,6 +44,4 @@ def as_array(
 
 
 def _fmt(shape: Sequence[int | None]) -> str:
-    return (
-        "(" + ", ".join("N" if s is None else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"
-    )
+    return "(" + ", ".join("N" if s is None else str(s) for s in shape) + ("," if len(shape) == 1 else "") + ")"

@@ -69,8 +69,14 @@ def test_energy_model_against_hand_calculation():
     assert iso.max_relative_speed("chest", 25.6) == pytest.approx(280.0 / math.sqrt(mu * 25000.0), rel=1e-12)
     assert iso.max_relative_speed("chest", 25.6) == pytest.approx(0.5687, abs=5e-4)
     # Spec §A1 table (two decimals): transient and quasi-static speeds.
-    spec = {"abdomen": (0.71, 0.35), "upper_arm": (1.11, 0.56), "lower_arm": (1.22, 0.61),
-            "hand": (1.35, 0.68), "thigh": (0.60, 0.30), "lower_leg": (0.32, 0.16)}  # fmt: skip
+    spec = {
+        "abdomen": (0.71, 0.35),
+        "upper_arm": (1.11, 0.56),
+        "lower_arm": (1.22, 0.61),
+        "hand": (1.35, 0.68),
+        "thigh": (0.60, 0.30),
+        "lower_leg": (0.32, 0.16),
+    }
     for region, (v_tr, v_qs) in spec.items():
         assert iso.max_relative_speed(region) == pytest.approx(v_tr, abs=0.006), region
         assert iso.max_relative_speed(region, contact="quasi_static") == pytest.approx(v_qs, abs=0.006), region

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import numpy as np
+from avoidance_chain import RandomChain, clear_scene
 
-from conftest import RandomChain, clear_scene
 from pliant.avoidance.params import AvoidanceParams
 from pliant.avoidance.signal import AvoidanceField
 

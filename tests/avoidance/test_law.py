@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from avoidance_chain import RandomChain, clear_scene
 
-from conftest import RandomChain, clear_scene
 from pliant.avoidance.law import avoidance_velocity
 from pliant.avoidance.params import AvoidanceParams
 from pliant.avoidance.signal import AvoidanceField, is_finite_signal

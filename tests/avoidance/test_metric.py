@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from avoidance_chain import RandomChain, clear_scene
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from conftest import RandomChain, clear_scene
 from pliant.avoidance.metric import harmonic_metric
 from pliant.avoidance.params import AvoidanceParams
 from pliant.avoidance.signal import AvoidanceField, is_finite_signal
@@ -120,9 +120,14 @@ def test_field_outputs_finite_for_any_finite_input(c: np.ndarray, r: np.ndarray,
     c = c.copy()
     c[0] = kin.capsules.A[2]  # one centre exactly on an axis endpoint
     ob = Obstacles(
-        sphere_centers=c, sphere_radii=r, plane_points=[c[1]], plane_normals=[[0.0, 0.0, 1.0]],
-        capsule_A=[c[2]], capsule_B=[c[2]], capsule_radii=[r[3]],
-    )  # fmt: skip
+        sphere_centers=c,
+        sphere_radii=r,
+        plane_points=[c[1]],
+        plane_normals=[[0.0, 0.0, 1.0]],
+        capsule_A=[c[2]],
+        capsule_B=[c[2]],
+        capsule_radii=[r[3]],
+    )
     field = AvoidanceField(AvoidanceParams(law=law, self_collision=True), np.ones(7))  # type: ignore[arg-type]
     sig = field.evaluate(kin, ob)
     assert is_finite_signal(sig) and np.isfinite(sig.d_min)

@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from avoidance_chain import RandomChain, clear_scene
 
-from conftest import RandomChain, clear_scene
 from pliant.avoidance.params import AvoidanceParams
 from pliant.avoidance.signal import AvoidanceField, is_finite_signal
 from pliant.errors import ConfigError
@@ -50,14 +50,16 @@ def test_invalid_rows_are_dropped_counted_and_match_sanitized(chain: RandomChain
     c, r, v = good.sphere_centers.copy(), good.sphere_radii.copy(), good.sphere_velocities.copy()
     c[1, 0], c[4, 2], r[5], v[6, 1] = np.nan, np.inf, -0.1, np.nan
     bad = Obstacles(
-        sphere_centers=c, sphere_radii=r, sphere_velocities=v,
+        sphere_centers=c,
+        sphere_radii=r,
+        sphere_velocities=v,
         plane_points=np.vstack([good.plane_points, [[0, 0, np.nan]], [[0, 0, 0]], [[0, 0, 0]]]),
         plane_normals=np.vstack([good.plane_normals * 3.0, [[0, 0, 1]], [[0, 0, 0]], [[0, 0, 1]]]),
         plane_influence=np.concatenate([good.plane_influence, [np.nan, 0.1, np.inf]]),
         capsule_A=np.vstack([good.capsule_A, [[np.nan, 0, 0]]]),
         capsule_B=np.vstack([good.capsule_B, [[0, 0, 0]]]),
         capsule_radii=np.concatenate([good.capsule_radii, [0.1]]),
-    )  # fmt: skip
+    )
     field = AvoidanceField(AvoidanceParams(), vel_limits)
     sig = field.evaluate(kin, bad)
     clean, dropped = bad.sanitized()
@@ -135,20 +137,30 @@ def test_real_iiwa_signal(vel_limits: np.ndarray) -> None:
     h = 1e-6
     fd = np.array(
         [
-            (field.evaluate(robot.update(q0 + h * e, np.zeros(7)), ob).m
-             - field.evaluate(robot.update(q0 - h * e, np.zeros(7)), ob).m) / (2 * h)
+            (
+                field.evaluate(robot.update(q0 + h * e, np.zeros(7)), ob).m
+                - field.evaluate(robot.update(q0 - h * e, np.zeros(7)), ob).m
+            )
+            / (2 * h)
             for e in np.eye(7)
         ]
-    )  # fmt: skip
+    )
     np.testing.assert_allclose(fd, sig.dm_dq, rtol=1e-5, atol=1e-10)
 
 
 def test_params_validation(vel_limits: np.ndarray) -> None:
     for bad in [
-        {"kappa": -1.0}, {"rho": 0.0}, {"d_min": 0.5}, {"law": "X"}, {"saturation": "x"},
-        {"influence": -0.1}, {"obstacle_slots": -1}, {"self_pairs": ((1, 1),)},
-        {"self_pairs": ((1, 5), (5, 1))}, {"lambda_c": float("nan")},
-    ]:  # fmt: skip
+        {"kappa": -1.0},
+        {"rho": 0.0},
+        {"d_min": 0.5},
+        {"law": "X"},
+        {"saturation": "x"},
+        {"influence": -0.1},
+        {"obstacle_slots": -1},
+        {"self_pairs": ((1, 1),)},
+        {"self_pairs": ((1, 5), (5, 1))},
+        {"lambda_c": float("nan")},
+    ]:
         with pytest.raises(ConfigError):
             AvoidanceParams(**bad)  # type: ignore[arg-type]
     with pytest.raises(ConfigError):

@@ -37,9 +37,7 @@ def make_loop(robot, reaching_demo):
     ):
         dmp_ = VirtualDMP.learn(reaching_demo, dmp or DMPParams())
         ctrl = Controller(robot, dmp_, params, avoidance=AvoidanceParams(), dt=control_dt)
-        mj = MuJoCoPlant(
-            SceneBuilder(plant or PlantOptions()).compile(), control_dt, robot.description.joint_names
-        )
+        mj = MuJoCoPlant(SceneBuilder(plant or PlantOptions()).compile(), control_dt, robot.description.joint_names)
         mj.reset(Q_START)
         ctrl.reset(mj.read())
         return ctrl, mj

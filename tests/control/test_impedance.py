@@ -82,9 +82,7 @@ def test_ideal_mode_realises_the_reference_acceleration(robot):
         tau = law.torque(kin, kin.p, v[:3], ddy, Q_d, w_d, dw_d) + kin.g
         ddq = pin.aba(m, d, q, dq, tau)
         pin.forwardKinematics(m, d, q, dq, ddq)
-        acc = pin.getFrameClassicalAcceleration(
-            m, d, robot.flange_frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-        )
+        acc = pin.getFrameClassicalAcceleration(m, d, robot.flange_frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         np.testing.assert_allclose(acc.linear, ddy, atol=1e-8)
         np.testing.assert_allclose(acc.angular, dw_d, atol=1e-8)
 

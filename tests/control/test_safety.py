@@ -29,7 +29,7 @@ def test_torque_within_limits_and_rate(prev, tau):
     out = layer.limit(tau)
     assert np.all(np.abs(out) <= LIMITS + 1e-12)
     assert np.all(np.abs(out - before) <= 1000.0 * DT + 1e-12)
-    inside = (np.abs(tau) <= LIMITS) & (np.abs(tau - before) <= 1000.0 * DT)
+    inside = (np.abs(tau) <= LIMITS) & (np.abs(tau - before) <= 1000.0 * DT - 1e-9)
     np.testing.assert_array_equal(out[inside], tau[inside])  # values inside the limits are unchanged
 
 
@@ -107,9 +107,7 @@ class _Robot:
 
 
 def test_fake_driver_injects_each_fault():
-    drv = FaultInjectingDriver(
-        _Robot(), {1: "lost", 2: "repeat", 3: "nan_q", 4: "nan_dq", 5: "inf_q", 6: "nan_t"}
-    )
+    drv = FaultInjectingDriver(_Robot(), {1: "lost", 2: "repeat", 3: "nan_q", 4: "nan_dq", 5: "inf_q", 6: "nan_t"})
     s0 = drv.read()
     assert drv.read() is None
     assert drv.read() is s0

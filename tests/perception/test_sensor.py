@@ -73,8 +73,9 @@ def test_noise_std_matches_the_setting():
     sigma = 0.02
     model = PerceptionModel(noise_std=sigma, seed=3)
     _, out, _ = run(model, 8.0)
-    err = np.array([o.sphere_centers - MOTION.position(o.timestamp) - [[0, 0, 0], [0, 0, 0.5], [-0.5, 0, 0]]
-                    for o in out])  # fmt: skip
+    err = np.array(
+        [o.sphere_centers - MOTION.position(o.timestamp) - [[0, 0, 0], [0, 0, 0.5], [-0.5, 0, 0]] for o in out]
+    )
     assert err.std() == pytest.approx(sigma, rel=0.10)
     assert np.abs(err.reshape(-1, 3).std(axis=0) / sigma - 1.0).max() < 0.05  # each axis
     assert abs(err.mean()) < 0.05 * sigma

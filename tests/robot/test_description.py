@@ -37,9 +37,7 @@ def test_limits_equal_spec():
 
 def test_link_masses_equal_spec():
     root = ET.parse(default_urdf_path()).getroot()
-    masses = {
-        link.get("name"): float(link.find("inertial/mass").get("value")) for link in root.findall("link")
-    }
+    masses = {link.get("name"): float(link.find("inertial/mass").get("value")) for link in root.findall("link")}
     for name, mass in SPEC_MASSES.items():
         assert masses[name] == pytest.approx(mass, abs=1e-12)
     assert sum(SPEC_MASSES[f"iiwa_link_{i}"] for i in range(1, 8)) == pytest.approx(25.61)

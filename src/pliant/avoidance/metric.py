@@ -75,10 +75,12 @@ def harmonic_metric(
     with np.errstate(divide="ignore", invalid="ignore"):
         inv = np.where(mask, np.where(dt == 0.0, np.inf, wf / dt), 0.0)
         total = inv.sum() + ((n - n_obs) / d_max if n > n_obs else 0.0)
-        m = float(n / total)
+        m = min(float(n / total), d_max)  # m <= d_max exactly; n / total may round above it
         if m == 0.0 or not math.isfinite(m):
             return m, np.zeros(d.shape)
-        grad = np.where(mask & (d < d_max), m * m * wf / (n * dt * dt), 0.0)
+        # (m / d)^2 instead of m^2 / d^2: m / d_ij <= N W / w_i stays bounded where d^2 underflows
+        ratio = np.where(dt > 0.0, m / np.where(dt > 0.0, dt, 1.0), 0.0)
+        grad = np.where(mask & (d < d_max), ratio * ratio * wf / n, 0.0)
     return m, grad
 
 

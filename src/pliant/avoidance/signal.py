@@ -152,12 +152,30 @@ class AvoidanceField:
         if self._prev.shape[0] != c or self._prev.shape[1] != cols:
             self._prev = np.zeros((c, cols, 3))  # obstacle set changed: forget old normals
         avoidance_kernel(
-            caps.A, caps.B, caps.J_A, caps.J_B, caps.radius, caps.weight, kin.J,
-            ob.sphere_centers, ob.sphere_radii, ob.sphere_velocities,
-            ob.plane_points, ob.plane_normals, ob.plane_influence,
-            ob.capsule_A, ob.capsule_B, ob.capsule_radii,
-            self._pairs, self._fp, self._vmax, self._prev, self._out, d_tab, g_tab,
-        )  # fmt: skip
+            caps.A,
+            caps.B,
+            caps.J_A,
+            caps.J_B,
+            caps.radius,
+            caps.weight,
+            kin.J,
+            ob.sphere_centers,
+            ob.sphere_radii,
+            ob.sphere_velocities,
+            ob.plane_points,
+            ob.plane_normals,
+            ob.plane_influence,
+            ob.capsule_A,
+            ob.capsule_B,
+            ob.capsule_radii,
+            self._pairs,
+            self._fp,
+            self._vmax,
+            self._prev,
+            self._out,
+            d_tab,
+            g_tab,
+        )
 
     def evaluate(self, kin: Kinematics, obstacles: Obstacles) -> AvoidanceSignal:
         """The avoidance signal for this tick (distances, eqs. 11-13, eq. 14, eq. 6).

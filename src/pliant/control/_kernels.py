@@ -207,3 +207,20 @@ def nullspace_torque(J, M, dq, dq_obs, d_n, unit_basis, Z, tau):
     for k in range(n):
         tau[k] = -MZ[k] / lam * d_n * v
     return kstar
+
+
+@njit(cache=True)
+def joint_limit_torque(q, dq, lower, upper, margin, stiffness, damping, tau):
+    """Soft joint limits: a spring-damper that acts only inside ``margin`` of a position limit. Returns #active."""
+    active = 0
+    for k in range(q.shape[0]):
+        tau[k] = 0.0
+        lo = lower[k] + margin
+        hi = upper[k] - margin
+        if q[k] > hi:
+            tau[k] = -stiffness * (q[k] - hi) - (damping * dq[k] if dq[k] > 0.0 else 0.0)
+            active += 1
+        elif q[k] < lo:
+            tau[k] = stiffness * (lo - q[k]) - (damping * dq[k] if dq[k] < 0.0 else 0.0)
+            active += 1
+    return active

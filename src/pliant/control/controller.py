@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -10,6 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from pliant.avoidance.params import AvoidanceParams
 from pliant.avoidance.signal import AvoidanceField, AvoidanceSignal
+from pliant.control._kernels import joint_limit_torque
 from pliant.control.impedance import ImpedanceLaw
 from pliant.control.nullspace import NullspaceDamping
 from pliant.control.params import ControllerParams, SafetyParams
@@ -23,6 +24,9 @@ from pliant.robot.model import RobotModel
 
 FloatArray = NDArray[np.float64]
 
+#: A moving goal: time [s] -> (goal position [m], goal velocity [m/s]).
+MovingGoal = Callable[[float], tuple[FloatArray, FloatArray]]
+
 _NO_OBSTACLES = Obstacles()
 
 
@@ -35,7 +39,7 @@ class ControlOutput:
         tau_cmd: Commanded torque after the safety layer [Nm], shape (n,).
         tau_gravity: Gravity compensation g(q) [Nm].
         tau_task: Impedance torque J^T F (plus inertial feed-forward in ``ideal`` mode) [Nm].
-        tau_null: Nullspace torque of eq. (7) [Nm].
+        tau_null: Nullspace torque of eq. (7) plus the soft joint-limit torque [Nm].
         e_p: Position tracking error p - y [m], shape (3,).
         e_o: Orientation error 2 log(Q conj(Q_d)) [rad], shape (3,).
         p: Flange position [m]; Q: flange orientation [w, x, y, z].
@@ -82,7 +86,8 @@ class Controller:
         avoidance: Avoidance parameters (``None``: no avoidance).
         safety: Safety-layer parameters.
         dt: Control period [s].
-        goals: Optional position goals [m] per DMP (``None`` entries keep the demonstrated goal).
+        goals: Optional position goal per DMP: ``None`` keeps the demonstrated goal, an array [m] is a fixed
+            goal, a callable ``t -> (g, dg)`` [m, m/s] is a moving goal (eq. 15), evaluated every tick.
     """
 
     def __init__(
@@ -93,7 +98,7 @@ class Controller:
         avoidance: AvoidanceParams | None = None,
         safety: SafetyParams | None = None,
         dt: float = 0.001,
-        goals: Sequence[ArrayLike | None] | None = None,
+        goals: Sequence[ArrayLike | MovingGoal | None] | None = None,
     ) -> None:
         if not 0.0 < dt <= 0.01:
             raise ConfigError(f"dt: expected a control period 0 < dt <= 0.01 s, got {dt}")
@@ -103,9 +108,7 @@ class Controller:
             raise ConfigError("dmps: expected at least one DMP")
         self.goals = list(goals) if goals is not None else [None] * len(self.dmps)
         if len(self.goals) != len(self.dmps):
-            raise ConfigError(
-                f"goals: expected {len(self.dmps)} entries (one per DMP), got {len(self.goals)}"
-            )
+            raise ConfigError(f"goals: expected {len(self.dmps)} entries (one per DMP), got {len(self.goals)}")
         self.params = params or ControllerParams()
         self.dt = float(dt)
         self.impedance = ImpedanceLaw(self.params, robot.pin_model, robot.flange_frame_id)
@@ -117,6 +120,8 @@ class Controller:
         self._zero = np.zeros(robot.dof)
         self._zero6 = np.zeros(6)
         self._started = False
+        self._jl_margin = self.params.joint_limit_margin
+        self._tau_jl = np.zeros(robot.dof)
         self._g_hold: FloatArray | None = None
 
     @property
@@ -133,14 +138,20 @@ class Controller:
         """Start the task at the robot's measured pose (y(0) = p(0), e_Q(0) from Q(0)); clear the safety latch."""
         kin = self.robot.update(state.q, state.dq)
         self.index = 0
-        self.dmp.reset(kin.p, kin.Q, goal_p=self._goal(0))
+        self.dmp.reset(kin.p, kin.Q, goal_p=self.movement_goal(0, state.t)[0])
         self.safety.reset()
         self._g_hold = kin.g
         self._started = True
 
-    def _goal(self, index: int) -> FloatArray | None:
+    def movement_goal(self, index: int, t: float) -> tuple[FloatArray | None, FloatArray | None]:
+        """(goal position, goal velocity) of movement ``index`` at time ``t``; (None, None) = demonstrated."""
         goal = self.goals[index]
-        return None if goal is None else np.asarray(goal, dtype=float)
+        if goal is None:
+            return None, None
+        if callable(goal):
+            g, dg = goal(t)
+            return np.asarray(g, dtype=float), np.asarray(dg, dtype=float)
+        return np.asarray(goal, dtype=float), None
 
     def step(
         self,
@@ -154,7 +165,8 @@ class Controller:
         Args:
             state: The measured robot state, or ``None`` for a lost packet.
             obstacles: What perception sees now (rows with NaN are dropped and counted).
-            goal_p: Current position goal [m] for a moving goal (eq. 15); ``None`` keeps the DMP's goal.
+            goal_p: Current position goal [m] for a moving goal (eq. 15); ``None`` uses the movement's goal
+                given at construction (a callable is evaluated at ``state.t``).
             dgoal_p: Goal velocity [m/s] (moving goal only).
 
         Returns:
@@ -185,11 +197,28 @@ class Controller:
             dq_obs, v_obs = self._zero, self._zero6
         tau_task = self.impedance.torque(kin, ref.y, ref.dy, ref.ddy, ref.Q_d, ref.w_d, ref.dw_d)
         tau_null = self.nullspace.torque(kin, dq_obs) if self.params.use_nullspace else self._zero
+        if self._jl_margin > 0.0:
+            lo, hi = self.robot.position_limits
+            prm = self.params
+            n_active = joint_limit_torque(
+                kin.q,
+                kin.dq,
+                lo,
+                hi,
+                prm.joint_limit_margin,
+                prm.joint_limit_stiffness,
+                prm.joint_limit_damping,
+                self._tau_jl,
+            )
+            if n_active:
+                tau_null = tau_null + self._tau_jl
         tau_cmd = safety.limit(kin.g + tau_task + tau_null)
         e_o = self.impedance.e[3:].copy()
         if not pause and not safety.fault:
+            if goal_p is None and callable(self.goals[self.index]):
+                goal_p, dgoal_p = self.movement_goal(self.index, state.t)
             self.dmp.step(self.dt, e_p, de_p, v_obs, goal_p=goal_p, dgoal_p=dgoal_p)
-            self._advance_task()
+            self._advance_task(state.t, kin.p, goal_p)
         return ControlOutput(
             state.t,
             tau_cmd,
@@ -207,11 +236,17 @@ class Controller:
             self.nullspace.column,
         )
 
-    def _advance_task(self) -> None:
-        if self.dmp.done and self.index < len(self.dmps) - 1:
+    def _advance_task(self, t: float, p: FloatArray, goal_p: FloatArray | None) -> None:
+        """Start the next movement once this one's phase has decayed and the flange is at its goal."""
+        if self.index >= len(self.dmps) - 1:
+            return
+        dmp = self.dmp
+        g = goal_p if goal_p is not None else dmp.goal_p
+        at_goal = float(np.linalg.norm(p - g)) < self.params.advance_tolerance
+        if dmp.reference.x < dmp.params.done_phase and at_goal:
             ref = self.dmp.reference
             self.index += 1
-            self.dmp.reset(np.array(ref.y), np.array(ref.Q_d), goal_p=self._goal(self.index))
+            self.dmp.reset(np.array(ref.y), np.array(ref.Q_d), goal_p=self.movement_goal(self.index, t)[0])
 
     def _hold(self, state: RobotState | None, ref: Reference) -> ControlOutput:
         """No usable state this tick: repeat the last command, or hold (gravity + damping) once faulted."""

@@ -50,9 +50,7 @@ class ImpedanceLaw:
     ) -> FloatArray:
         """Task torque [Nm], shape (n,). Leaves e, e_v and the wrench F [N; Nm] in the attributes."""
         tau = np.empty(kin.q.shape[0])
-        task_torque(
-            kin.Q, kin.J, kin.dq, dy, Q_d, w_d, kin.p, y, self._K, self._D, self.e, self.e_v, self.wrench, tau
-        )
+        task_torque(kin.Q, kin.J, kin.dq, dy, Q_d, w_d, kin.p, y, self._K, self._D, self.e, self.e_v, self.wrench, tau)
         if self.params.mode == "ideal":
             tau += self._inertial_feedforward(kin, ddy, Q_d, w_d, dw_d)
         return tau

@@ -36,7 +36,5 @@ class NullspaceDamping:
         if self.Z.shape[0] != n:
             self.Z = np.zeros(n)
         tau = np.empty(n)
-        self.column = nullspace_torque(
-            kin.J, kin.M, kin.dq, dq_obs, self.damping, self.unit_basis, self.Z, tau
-        )
+        self.column = nullspace_torque(kin.J, kin.M, kin.dq, dq_obs, self.damping, self.unit_basis, self.Z, tau)
         return tau

@@ -23,9 +23,7 @@ def _vec6(value: object, name: str) -> FloatArray:
     if arr.shape == ():
         arr = np.full(6, float(arr))
     if arr.shape != (6,) or not np.all(np.isfinite(arr)) or np.any(arr < 0.0):
-        raise ConfigError(
-            f"{name}: expected 6 finite values >= 0 ([translation x3, rotation x3]), got {value!r}"
-        )
+        raise ConfigError(f"{name}: expected 6 finite values >= 0 ([translation x3, rotation x3]), got {value!r}")
     arr.flags.writeable = False
     return arr
 
@@ -45,6 +43,13 @@ class ControllerParams:
         use_nullspace: Add the nullspace torque tau_n.
         use_avoidance: Compute the avoidance signal (False: obstacles are ignored).
         singular_damping: Damping of Lambda's inverse in ``"ideal"`` mode when sigma_min(J) < 0.02.
+        joint_limit_margin: Soft joint limits act this far inside each position limit [rad]; 0 turns them off
+            (the paper has none; S1 drove joint 4 into its -120 deg stop without them, docs/decisions.md).
+        joint_limit_stiffness: Spring of the soft joint limits [Nm/rad].
+        joint_limit_damping: Damping of the soft joint limits on motion towards the limit [Nms/rad].
+        advance_tolerance: A movement of a task sequence ends when its phase has decayed and the *flange* is
+            this close to the movement's (possibly moving) goal [m]. The DMP's own ``done`` looks at y, which
+            the e_p coupling deliberately moves ahead of a moving goal to cancel the robot's lag.
     """
 
     stiffness: FloatArray = field(default_factory=lambda: np.array([200.0, 200, 200, 100, 100, 100]))
@@ -55,27 +60,32 @@ class ControllerParams:
     use_nullspace: bool = True
     use_avoidance: bool = True
     singular_damping: float = 1e-3
+    joint_limit_margin: float = 0.15
+    joint_limit_stiffness: float = 200.0
+    joint_limit_damping: float = 10.0
+    advance_tolerance: float = 0.002
 
     def __post_init__(self) -> None:
+        for name in ("joint_limit_margin", "joint_limit_stiffness", "joint_limit_damping", "advance_tolerance"):
+            value = getattr(self, name)
+            if not (np.isfinite(value) and value >= 0.0):
+                raise ConfigError(f"{name}: expected a finite value >= 0, got {value}")
         object.__setattr__(self, "stiffness", _vec6(self.stiffness, "stiffness"))
         object.__setattr__(self, "damping", _vec6(self.damping, "damping"))
         if self.mode not in IMPEDANCE_MODES:
             raise ConfigError(f"mode: expected one of {IMPEDANCE_MODES}, got {self.mode!r}")
         if self.nullspace_basis not in NULLSPACE_BASES:
-            raise ConfigError(
-                f"nullspace_basis: expected one of {NULLSPACE_BASES}, got {self.nullspace_basis!r}"
-            )
+            raise ConfigError(f"nullspace_basis: expected one of {NULLSPACE_BASES}, got {self.nullspace_basis!r}")
         if not np.isfinite(self.nullspace_damping) or self.nullspace_damping < 0.0:
-            raise ConfigError(
-                f"nullspace_damping: expected a finite value >= 0 Nms/rad, got {self.nullspace_damping}"
-            )
+            raise ConfigError(f"nullspace_damping: expected a finite value >= 0 Nms/rad, got {self.nullspace_damping}")
         if not np.isfinite(self.singular_damping) or self.singular_damping < 0.0:
             raise ConfigError(f"singular_damping: expected a finite value >= 0, got {self.singular_damping}")
 
     @classmethod
     def paper_literal(cls, **overrides: object) -> ControllerParams:
-        """The paper's Table I values everywhere (D_N = 1)."""
-        return cls(**{"nullspace_damping": PAPER_NULLSPACE_DAMPING, **overrides})  # type: ignore[arg-type]
+        """The paper's Table I values everywhere (D_N = 1, no soft joint limits)."""
+        base = {"nullspace_damping": PAPER_NULLSPACE_DAMPING, "joint_limit_margin": 0.0}
+        return cls(**{**base, **overrides})  # type: ignore[arg-type]
 
 
 @dataclass(frozen=True)

@@ -16,7 +16,6 @@ Policies:
 from __future__ import annotations
 
 import math
-from dataclasses import replace
 from enum import IntFlag
 
 import numpy as np
@@ -87,18 +86,12 @@ class SafetyLayer:
             self._miss(SafetyFlag.PACKET_LOST, "packet lost")
             return False
         q, dq = state.q, state.dq
-        if (
-            q.shape != dq.shape
-            or not math.isfinite(state.t)
-            or not math.isfinite(float(np.sum(q)) + float(np.sum(dq)))
-        ):
+        if q.shape != dq.shape or not math.isfinite(state.t) or not math.isfinite(float(np.sum(q)) + float(np.sum(dq))):
             self.flags |= SafetyFlag.STATE_NONFINITE
             self.latch(f"non-finite robot state at t={state.t}")
             return False
         if state.t <= self.last_t:
-            self._miss(
-                SafetyFlag.TIMESTAMP_STALE, f"repeated or backward time stamp {state.t} <= {self.last_t}"
-            )
+            self._miss(SafetyFlag.TIMESTAMP_STALE, f"repeated or backward time stamp {state.t} <= {self.last_t}")
             return False
         self.missed = 0
         self.last_t = state.t
@@ -123,10 +116,19 @@ class SafetyLayer:
             return obstacles, False
         self.flags |= SafetyFlag.OBSTACLES_STALE
         grow = self.params.obstacle_speed_bound * age
-        inflated = replace(
-            obstacles,
-            sphere_radii=obstacles.sphere_radii + grow,
-            capsule_radii=obstacles.capsule_radii + grow,
+        o = obstacles
+        assert o.sphere_velocities is not None and o.plane_influence is not None
+        inflated = Obstacles.trusted(
+            o.sphere_centers,
+            o.sphere_radii + grow,
+            o.sphere_velocities,
+            o.plane_points,
+            o.plane_normals,
+            o.plane_influence,
+            o.capsule_A,
+            o.capsule_B,
+            o.capsule_radii + grow,
+            o.timestamp,
         )
         pause = age > self.params.stale_timeout
         if pause:

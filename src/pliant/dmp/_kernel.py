@@ -164,9 +164,14 @@ def dmp_step(
         if kind != SCALE_NONE:
             sp = np.empty((3, 3))
             status = scaling_matrix_nb(
-                cfg[Y0D : Y0D + 3], cfg[GD : GD + 3], cfg[Y0 : Y0 + 3], st[G : G + 3].copy(), kind,
-                cfg[NWB : NWB + 3], sp,
-            )  # fmt: skip
+                cfg[Y0D : Y0D + 3],
+                cfg[GD : GD + 3],
+                cfg[Y0 : Y0 + 3],
+                st[G : G + 3].copy(),
+                kind,
+                cfg[NWB : NWB + 3],
+                sp,
+            )
             for i in range(3):
                 for j in range(3):
                     cfg[SP + 3 * i + j] = sp[i, j]

@@ -55,14 +55,16 @@ def _perp_unit(v: F64, pref: F64) -> F64:
     """Unit vector ⊥ v, as close to ``pref`` as possible; any ⊥ vector if ``pref ∥ v``."""
     k = pref - (pref @ v) * v
     nk = math.sqrt(k @ k)
-    if nk < 1e-9:
+    if nk < 1e-6:  # below, k has lost most digits to cancellation
         # Cross with the basis axis least aligned with v.
         i = np.argmin(np.abs(v))
         ax = np.zeros(3)
         ax[i] = 1.0
         k = np.cross(v, ax)
         nk = math.sqrt(k @ k)
-    return k / nk
+    k = k / nk
+    k = k - (k @ v) * v  # one more Gram-Schmidt step: exactly perpendicular to rounding
+    return k / math.sqrt(k @ k)
 
 
 @njit(cache=True)
@@ -85,8 +87,10 @@ def rotation_between_nb(n_d: F64, n: F64, method: int, n_wb: F64, out: F64) -> i
             k = k / nk
             a = n_d - (k @ n_d) * k
             b = n - (k @ n) * k
-            _rodrigues(k, math.atan2(k @ np.cross(a, b), a @ b), out)
-            return 0
+            # n_d (almost) along k: rotating about k barely moves it and the angle is ill-conditioned
+            if math.sqrt(a @ a) >= 1e-6:
+                _rodrigues(k, math.atan2(k @ np.cross(a, b), a @ b), out)
+                return 0
         status = WB_FALLBACK
     if sk < 1e-12:
         # Anti-parallel: π about the axis ⊥ n_d closest to the workbench normal (AUTH returns I here).

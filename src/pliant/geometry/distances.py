@@ -111,9 +111,19 @@ def _capsule_capsule_kernel(A1, B1, r1, A2, B2, r2, prev, d, pa, pb, nrm, tt, ss
         for j in range(A2.shape[0]):
             vx, vy, vz = B2[j, 0] - A2[j, 0], B2[j, 1] - A2[j, 1], B2[j, 2] - A2[j, 2]
             s, t = segment_segment_st(
-                A1[i, 0], A1[i, 1], A1[i, 2], B1[i, 0], B1[i, 1], B1[i, 2],
-                A2[j, 0], A2[j, 1], A2[j, 2], B2[j, 0], B2[j, 1], B2[j, 2],
-            )  # fmt: skip
+                A1[i, 0],
+                A1[i, 1],
+                A1[i, 2],
+                B1[i, 0],
+                B1[i, 1],
+                B1[i, 2],
+                A2[j, 0],
+                A2[j, 1],
+                A2[j, 2],
+                B2[j, 0],
+                B2[j, 1],
+                B2[j, 2],
+            )
             p1x, p1y, p1z = A1[i, 0] + s * ux, A1[i, 1] + s * uy, A1[i, 2] + s * uz
             p2x, p2y, p2z = A2[j, 0] + t * vx, A2[j, 1] + t * vy, A2[j, 2] + t * vz
             wx, wy, wz = p1x - p2x, p1y - p2y, p1z - p2z

@@ -120,14 +120,19 @@ class Obstacles:
     def workbench(cls, height: float = 0.0, influence: float = WORKBENCH_INFLUENCE) -> Obstacles:
         """Only the workbench plane ``z = height`` with normal +z and its own influence distance [m]."""
         return cls(
-            plane_points=[[0.0, 0.0, height]], plane_normals=[[0.0, 0.0, 1.0]], plane_influence=[influence]
+            plane_points=np.array([[0.0, 0.0, height]]),
+            plane_normals=np.array([[0.0, 0.0, 1.0]]),
+            plane_influence=np.array([float(influence)]),
         )
 
-    def with_spheres(
-        self, centers: ArrayLike, radii: ArrayLike, velocities: ArrayLike | None = None
-    ) -> Obstacles:
+    def with_spheres(self, centers: ArrayLike, radii: ArrayLike, velocities: ArrayLike | None = None) -> Obstacles:
         """A copy with the sphere set replaced (centres [m] (N, 3), radii [m] (N,), velocities [m/s])."""
-        return replace(self, sphere_centers=centers, sphere_radii=radii, sphere_velocities=velocities)
+        return replace(
+            self,
+            sphere_centers=_rows(centers, 3, "sphere_centers"),
+            sphere_radii=_rows(radii, None, "sphere_radii"),
+            sphere_velocities=None if velocities is None else _rows(velocities, 3, "sphere_velocities"),
+        )
 
     # -- properties -----------------------------------------------------------------------------
     @property
@@ -153,6 +158,7 @@ class Obstacles:
         Plane normals are re-normalised; a plane with a (near) zero normal is dropped. A NaN plane
         influence is kept (it means "use rho").
         """
+        assert self.sphere_velocities is not None  # set by __post_init__
         s_ok = (
             np.isfinite(self.sphere_centers).all(axis=1)
             & np.isfinite(self.sphere_radii)

@@ -33,10 +33,26 @@ from pliant.perception.motion import min_jerk
 FloatArray = NDArray[np.float64]
 
 JOINTS = (
-    "pelvis", "abdomen", "chest", "neck", "head",
-    "shoulder_l", "shoulder_r", "elbow_l", "elbow_r", "wrist_l", "wrist_r", "hand_l", "hand_r",
-    "hip_l", "hip_r", "knee_l", "knee_r", "ankle_l", "ankle_r",
-)  # fmt: skip
+    "pelvis",
+    "abdomen",
+    "chest",
+    "neck",
+    "head",
+    "shoulder_l",
+    "shoulder_r",
+    "elbow_l",
+    "elbow_r",
+    "wrist_l",
+    "wrist_r",
+    "hand_l",
+    "hand_r",
+    "hip_l",
+    "hip_r",
+    "knee_l",
+    "knee_r",
+    "ankle_l",
+    "ankle_r",
+)
 _J = {n: i for i, n in enumerate(JOINTS)}
 
 # (sphere name, ISO region, radius [m] at 1.75 m stature, joint a, joint b): centre = midpoint of a and b.
@@ -201,14 +217,29 @@ class HumanWorker:
         t_walk_end = self.t_enter + t_walk
         t_reach0 = t_walk_end + self.reach_pause
         return {
-            "k": k, "R": R, "psi": psi, "dist": dist, "w_b": R.T @ w_dir, "t_walk": t_walk,
-            "n_steps": n_steps, "template": template, "rest_hand": rest_hand, "pole": pole,
-            "arm": (arm_s, other_s), "target_b": target_b, "lean": lean, "t_reach": t_reach,
-            "t_walk_end": t_walk_end, "t_reach0": t_reach0, "t_work": t_reach0 + t_reach,
-            "work_dir_b": work_dir_b, "reach_len": reach_len,
+            "k": k,
+            "R": R,
+            "psi": psi,
+            "dist": dist,
+            "w_b": R.T @ w_dir,
+            "t_walk": t_walk,
+            "n_steps": n_steps,
+            "template": template,
+            "rest_hand": rest_hand,
+            "pole": pole,
+            "arm": (arm_s, other_s),
+            "target_b": target_b,
+            "lean": lean,
+            "t_reach": t_reach,
+            "t_walk_end": t_walk_end,
+            "t_reach0": t_reach0,
+            "t_work": t_reach0 + t_reach,
+            "work_dir_b": work_dir_b,
+            "reach_len": reach_len,
             "radii": np.array([r for _, _, r, _, _ in _SPHERES]) * k,
-            "ia": np.array([_J[a] for *_, a, _ in _SPHERES]), "ib": np.array([_J[b] for *_, b in _SPHERES]),
-        }  # fmt: skip
+            "ia": np.array([_J[a] for *_, a, _ in _SPHERES]),
+            "ib": np.array([_J[b] for *_, b in _SPHERES]),
+        }
 
     @staticmethod
     def _solve_lean(target_b: FloatArray, shoulder: FloatArray, pivot: FloatArray, reach_len: float) -> float:
@@ -392,8 +423,13 @@ class HumanWorker:
     def timeline(self) -> dict[str, float]:
         """Phase boundaries [s]: walk start/end, reach start, work start; and the lean used [rad]."""
         p = self._p
-        return {"walk_start": self.t_enter, "walk_end": p["t_walk_end"], "reach_start": p["t_reach0"],
-                "work_start": p["t_work"], "lean": p["lean"]}  # fmt: skip
+        return {
+            "walk_start": self.t_enter,
+            "walk_end": p["t_walk_end"],
+            "reach_start": p["t_reach0"],
+            "work_start": p["t_work"],
+            "lean": p["lean"],
+        }
 
 
 def _lean_points(pts: FloatArray, pivot: FloatArray, lean: FloatArray) -> FloatArray:

@@ -77,7 +77,9 @@ class ObstacleScene:
         human: A human worker, or None.
         human_detected: Whether the perception sees the human (all spheres) or not at all.
         human_undetected: Names of human spheres the perception misses even when it sees the human
-            (e.g. ``("right_hand",)``: the paper's deactivated wrist sphere, Fig. 9).
+            (e.g. ``("hand_r",)``: the paper's deactivated wrist sphere, Fig. 9).
+        human_floor: Height of the floor the worker stands on [m] (the robot's workbench is z = 0; a worker
+            beside the bench stands lower, e.g. -0.75).
         workbench_height: Height of the workbench plane z = h [m], or None for no plane.
         workbench_influence: Influence distance of the plane [m] (spec §11).
         perception: Sensor model used by :meth:`perceived`.
@@ -90,6 +92,7 @@ class ObstacleScene:
         *,
         human_detected: bool = True,
         human_undetected: Sequence[str] = (),
+        human_floor: float = 0.0,
         workbench_height: float | None = 0.0,
         workbench_influence: float = WORKBENCH_INFLUENCE,
         perception: PerceptionModel | None = None,
@@ -130,6 +133,9 @@ class ObstacleScene:
         self._cradii = np.array([tr.radius for tr in self._capsules])
         self._segments = np.array([tr.segment for tr in self._capsules]).reshape(-1, 3)
         self._n_tr = n_tr
+        self._human_floor = float(human_floor)
+        if not math.isfinite(self._human_floor):
+            raise ConfigError(f"human_floor: expected a finite height [m], got {human_floor!r}")
         if workbench_height is None:
             self._plane = Obstacles()
         else:
@@ -152,6 +158,7 @@ class ObstacleScene:
         if self.human is not None:
             hc, _, hv = self.human.spheres(t)
             centers[self._n_tr :] = hc
+            centers[self._n_tr :, 2] += self._human_floor
             vel[self._n_tr :] = hv
         k = len(self._capsules)
         mid = np.empty((k, 3))
@@ -159,17 +166,18 @@ class ObstacleScene:
             mid[i] = tr.motion.state(t)[0]
         half = 0.5 * self._segments
         pl = self._plane
-        return Obstacles(
-            sphere_centers=centers,
-            sphere_radii=self._radii,
-            sphere_velocities=vel,
-            plane_points=pl.plane_points,
-            plane_normals=pl.plane_normals,
-            plane_influence=pl.plane_influence,
-            capsule_A=mid - half,
-            capsule_B=mid + half,
-            capsule_radii=self._cradii,
-            timestamp=float(t),
+        assert pl.plane_influence is not None
+        return Obstacles.trusted(
+            centers,
+            self._radii,
+            vel,
+            pl.plane_points,
+            pl.plane_normals,
+            pl.plane_influence,
+            mid - half,
+            mid + half,
+            self._cradii,
+            float(t),
         )
 
     def perceived(self, t: float, truth: Obstacles | None = None) -> Obstacles:

@@ -223,17 +223,18 @@ class Perception:
         while self._queue and self._queue[0].t <= deadline:
             due = self._queue.popleft()
         if due is not None:
-            self._held = Obstacles(
-                sphere_centers=due.centers,
-                sphere_radii=due.radii,
-                sphere_velocities=due.velocities,
-                plane_points=truth.plane_points,
-                plane_normals=truth.plane_normals,
-                plane_influence=truth.plane_influence,
-                capsule_A=due.A,
-                capsule_B=due.B,
-                capsule_radii=due.capsule_radii,
-                timestamp=due.t,
+            assert truth.plane_influence is not None
+            self._held = Obstacles.trusted(
+                due.centers,
+                due.radii,
+                due.velocities,
+                truth.plane_points,
+                truth.plane_normals,
+                truth.plane_influence,
+                due.A,
+                due.B,
+                due.capsule_radii,
+                due.t,
             )
         assert self._held is not None
         return self._held

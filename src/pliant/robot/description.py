@@ -118,9 +118,7 @@ class RobotDescription:
         for j in revolute:
             parent = j.find("parent").get("link")  # type: ignore[union-attr]
             if parent != links[-1]:
-                raise ModelError(
-                    f"URDF {path}: expected a serial chain, joint {j.get('name')} hangs off {parent}"
-                )
+                raise ModelError(f"URDF {path}: expected a serial chain, joint {j.get('name')} hangs off {parent}")
             links.append(j.find("child").get("link"))  # type: ignore[union-attr,arg-type]
         lim = [j.find("limit") for j in revolute]
         if any(x is None for x in lim):
@@ -155,9 +153,7 @@ class RobotDescription:
                 )
             )
         if not capsules:
-            raise ModelError(
-                f"URDF {path}: expected <pliant_capsule> elements (the capsule cover), found none"
-            )
+            raise ModelError(f"URDF {path}: expected <pliant_capsule> elements (the capsule cover), found none")
         return cls(
             urdf_path=path,
             joint_names=tuple(str(j.get("name")) for j in revolute),

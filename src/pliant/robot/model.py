@@ -61,12 +61,8 @@ class RobotModel:
         self.pin_data = self.pin_model.createData()
         self.dof = n
         self.flange_frame_id = self.pin_model.getFrameId(FLANGE_FRAME)
-        self._place_R = np.ascontiguousarray(
-            [self.pin_model.jointPlacements[i].rotation for i in range(1, n + 1)]
-        )
-        self._place_p = np.ascontiguousarray(
-            [self.pin_model.jointPlacements[i].translation for i in range(1, n + 1)]
-        )
+        self._place_R = np.ascontiguousarray([self.pin_model.jointPlacements[i].rotation for i in range(1, n + 1)])
+        self._place_p = np.ascontiguousarray([self.pin_model.jointPlacements[i].translation for i in range(1, n + 1)])
         caps = self.description.capsules
         self._cap_link = np.array([c.link_index for c in caps], dtype=np.int64)
         self._cap_a = np.ascontiguousarray([c.a for c in caps], dtype=float)

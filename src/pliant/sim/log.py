@@ -54,11 +54,14 @@ class RunLog:
         channels: The recorded arrays, trimmed to the recorded length by :meth:`finish`.
         config: The run's full configuration (stored in the HDF5 file as JSON).
         meta: Scalar results or facts about the run (warnings, wall time, ...).
+        static: Arrays that are not time series (e.g. the demonstrated path ``demo_p`` (K, 3)).
+        length: Number of recorded ticks.
     """
 
     channels: dict[str, FloatArray]
     config: dict[str, Any] = field(default_factory=dict)
     meta: dict[str, Any] = field(default_factory=dict)
+    static: dict[str, FloatArray] = field(default_factory=dict)
     length: int = 0
 
     @classmethod
@@ -112,9 +115,7 @@ class RunLog:
         try:
             return self.channels[name]
         except KeyError:
-            raise ConfigError(
-                f"unknown log channel {name!r}; expected one of {sorted(self.channels)}"
-            ) from None
+            raise ConfigError(f"unknown log channel {name!r}; expected one of {sorted(self.channels)}") from None
 
     # -- HDF5 ----------------------------------------------------------------------------------
     def save(self, path: str | Path) -> Path:
@@ -125,6 +126,9 @@ class RunLog:
             grp = f.create_group("channels")
             for k, v in self.channels.items():
                 grp.create_dataset(k, data=v[: self.length], compression="gzip", compression_opts=4)
+            st = f.create_group("static")
+            for k, v in self.static.items():
+                st.create_dataset(k, data=np.asarray(v))
             f.attrs["config"] = json.dumps(self.config, default=_json_default)
             f.attrs["meta"] = json.dumps(self.meta, default=_json_default)
         return path
@@ -137,10 +141,11 @@ class RunLog:
             raise ConfigError(f"log file not found: expected an HDF5 file at {path}")
         with h5py.File(path, "r") as f:
             channels = {k: np.asarray(v) for k, v in f["channels"].items()}
+            static = {k: np.asarray(v) for k, v in f["static"].items()} if "static" in f else {}
             config = json.loads(f.attrs["config"])
             meta = json.loads(f.attrs["meta"])
         length = len(channels["t"]) if "t" in channels else 0
-        return cls(channels, config, meta, length)
+        return cls(channels, config, meta, static, length)
 
 
 def _json_default(obj: object) -> object:

@@ -41,9 +41,7 @@ class MuJoCoPlant:
         self._force = np.zeros(3)
         self._jac = np.zeros((3, model.nv))
         self._mocap = {
-            model.body(i).name: int(model.body_mocapid[i])
-            for i in range(model.nbody)
-            if model.body_mocapid[i] >= 0
+            model.body(i).name: int(model.body_mocapid[i]) for i in range(model.nbody) if model.body_mocapid[i] >= 0
         }
 
     def reset(self, q: ArrayLike, dq: ArrayLike | None = None) -> None:

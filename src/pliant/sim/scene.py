@@ -18,6 +18,7 @@ from pathlib import Path
 
 import mujoco
 import numpy as np
+from numpy.typing import ArrayLike
 
 from pliant.errors import ConfigError
 from pliant.robot.description import (
@@ -95,6 +96,7 @@ class SceneBuilder:
         spec = mujoco.MjSpec.from_file(str(self.description.urdf_path))
         spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
         spec.compiler.fusestatic = False
+        spec.compiler.discardvisual = False  # the URDF loader sets it, which drops every contact-free geom
         spec.option.timestep = self.options.timestep
         spec.option.integrator = _INTEGRATORS[self.options.integrator]
         spec.visual.quality.shadowsize = 1024
@@ -111,9 +113,7 @@ class SceneBuilder:
                 conaffinity=OBSTACLE_CONAFFINITY,
             )
         spec.worldbody.add_light(pos=[0.5, -0.5, 2.5], dir=[-0.2, 0.2, -1.0], diffuse=[0.7, 0.7, 0.7])
-        spec.worldbody.add_camera(
-            name="overview", pos=[2.0, -1.6, 1.4], xyaxes=[0.62, 0.78, 0, -0.3, 0.24, 0.92]
-        )
+        spec.worldbody.add_camera(name="overview", pos=[2.0, -1.6, 1.4], xyaxes=[0.62, 0.78, 0, -0.3, 0.24, 0.92])
 
     def _add_robot_extras(self) -> None:
         o, d, spec = self.options, self.description, self.spec
@@ -159,9 +159,7 @@ class SceneBuilder:
             )
 
     # -- obstacles -----------------------------------------------------------------------------
-    def add_virtual_sphere(
-        self, name: str, radius: float, rgba: tuple[float, ...] = (0.2, 0.5, 0.9, 0.5)
-    ) -> str:
+    def add_virtual_sphere(self, name: str, radius: float, rgba: tuple[float, ...] = (0.2, 0.5, 0.9, 0.5)) -> str:
         """A mocap sphere without contact (a perceived obstacle of the paper's simulations). Returns its body name."""
         body = self._new_mocap(name)
         body.add_geom(
@@ -185,6 +183,15 @@ class SceneBuilder:
             contype=0,
             conaffinity=0,
         )
+        return name
+
+    def add_virtual_box(self, name: str, half_size: ArrayLike, rgba: tuple[float, ...] = (0.55, 0.55, 0.6, 0.8)) -> str:
+        """A mocap box without contact (e.g. a chassis on a conveyor). ``half_size`` [m], shape (3,)."""
+        half = np.asarray(half_size, dtype=float)
+        if half.shape != (3,) or not np.all(half > 0.0):
+            raise ConfigError(f"half_size: expected 3 values > 0 m, got {half_size!r}")
+        body = self._new_mocap(name)
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=list(half), rgba=list(rgba), contype=0, conaffinity=0)
         return name
 
     def add_compliant_sphere(
@@ -239,9 +246,7 @@ class SceneBuilder:
         return self.spec.compile()
 
 
-def build_robot_model(
-    options: PlantOptions | None = None, urdf_path: str | Path | None = None
-) -> mujoco.MjModel:
+def build_robot_model(options: PlantOptions | None = None, urdf_path: str | Path | None = None) -> mujoco.MjModel:
     """The iiwa14 on its workbench with no obstacles."""
     return SceneBuilder(options, urdf_path).compile()
 

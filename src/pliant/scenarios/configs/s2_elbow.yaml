@@ -1,0 +1,18 @@
+# Paper Sec. V-A, Figs. 3c-d, 6: a sphere passes the elbow while the robot holds its goal; the avoidance
+# moves the elbow mostly in the nullspace. The sphere passes 0.175 m from the final elbow position along the
+# elbow's self-motion direction (5 cm inside capsule C3 if the robot did nothing), moving at 0.1 m/s
+# perpendicular to that direction (spec feasibility.md Sec. 1, "S2p"), then leaves.
+name: s2_elbow
+description: A sphere moves past the elbow; the nullspace moves the elbow out of its way.
+duration: 22.0
+start_q: [0.0, 0.6, 0.0, -1.4, 0.0, 1.0, 0.0]
+task:
+  - demo: reach.npz
+obstacles:
+  - name: sphere
+    radius: 0.10
+    motion: {type: conveyor, position: [0.5075, -0.0775, 1.0865], velocity: [-0.0265, 0.0209, -0.0941],
+             t_start: 8.0, t_stop: 18.0, park_after: 18.0, park_to: [2.0, -2.0, 1.0]}
+checks:
+  min_elbow_clearance: 0.03   # true distance of capsules C2-C4 (upper arm, forearm) [m]
+video: {camera: overview, fps: 30}
