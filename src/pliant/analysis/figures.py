@@ -81,9 +81,11 @@ def fig_path(log: RunLog, t_start: float | None = None) -> Figure | None:
     centers = channel(log, "obstacle_centers")
     if centers is not None:
         names = list(log.meta.get("obstacle_names") or [])
+        # draw only where an obstacle is near the robot: a parked obstacle would stretch the axes
+        lo, hi = p[sel].min(axis=0) - 0.6, p[sel].max(axis=0) + 0.6
         for i in range(centers.shape[1]):
             c = centers[sel, i]
-            c = c[np.isfinite(c).all(axis=1)]
+            c = c[np.isfinite(c).all(axis=1) & np.all((c >= lo) & (c <= hi), axis=1)]
             if len(c):
                 name = names[i] if i < len(names) else f"obstacle {i}"
                 ax.plot(*c.T, color=f"C{4 + i % 6}", lw=0.9, alpha=0.8, label=f"{name} centre")

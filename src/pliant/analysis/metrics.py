@@ -94,14 +94,26 @@ def find_config(cfg: Any, key: str) -> Any:
     return None
 
 
-def tau0(log: RunLog) -> float:
-    """Nominal time scaling τ0 [s]: ``meta["tau0"]``, else the config's ``tau0``, else min τ of the run."""
+def tau0(log: RunLog) -> float | FloatArray:
+    """Nominal time scaling τ0 [s]: ``meta["tau0"]``, else the config's ``tau0``, else min τ of the run.
+
+    A task of several movements stores one τ0 per DMP; then the result is per tick (T,), picked by the
+    logged ``dmp_index``.
+    """
     value = log.meta.get("tau0", find_config(log.config, "tau0"))
     if value is None:
         ts = channel(log, "time_scale")
         if ts is None:
             raise ConfigError("tau0: expected meta['tau0'] or a logged 'time_scale' channel")
         value = float(np.nanmin(ts))
+    if isinstance(value, list | tuple | np.ndarray):
+        per_dmp = np.asarray(value, dtype=float)
+        if per_dmp.size == 1:
+            return float(per_dmp[0])
+        idx = channel(log, "dmp_index")
+        if idx is None:
+            return float(per_dmp[0])
+        return per_dmp[np.clip(np.nan_to_num(idx).astype(int), 0, per_dmp.size - 1)]
     return float(value)
 
 
@@ -254,7 +266,7 @@ def time_scaling(
         sel &= np.asarray(mask, dtype=bool)
     if not sel.any():
         return None
-    r = ts[sel] / tau0(log)
+    r = (ts / tau0(log))[sel]
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
     return TimeScaling(float(r.max()), float(np.median(r)), float(t[sel][np.argmax(r)]), float((r > 2).sum() * dt))
 

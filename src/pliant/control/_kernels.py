@@ -224,3 +224,14 @@ def joint_limit_torque(q, dq, lower, upper, margin, stiffness, damping, tau):
             tau[k] = stiffness * (lo - q[k]) - (damping * dq[k] if dq[k] < 0.0 else 0.0)
             active += 1
     return active
+
+
+@njit(cache=True)
+def state_plausible(q, dq, lower, upper, margin, dq_max):
+    """True when every q is within its limits +- margin and every |dq| <= dq_max (also False for NaN)."""
+    for k in range(q.shape[0]):
+        if not (lower[k] - margin <= q[k] <= upper[k] + margin):
+            return False
+        if not (abs(dq[k]) <= dq_max[k]):
+            return False
+    return True

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
@@ -18,7 +19,7 @@ from pliant.control.safety import SafetyFlag, SafetyLayer
 from pliant.control.state import RobotState
 from pliant.dmp.reference import Reference
 from pliant.dmp.virtual import VirtualDMP
-from pliant.errors import ConfigError
+from pliant.errors import ConfigError, PliantError
 from pliant.geometry.obstacles import Obstacles
 from pliant.robot.model import RobotModel
 
@@ -48,6 +49,7 @@ class ControlOutput:
         flags: :class:`SafetyFlag` bits.
         dmp_index: Index of the active DMP in the task sequence.
         nullspace_column: 0-based column k* chosen for Z (-1 when unused).
+        goal: The active movement's position goal this tick [m] (moving for a conveyor goal).
     """
 
     t: float
@@ -64,10 +66,17 @@ class ControlOutput:
     flags: int
     dmp_index: int
     nullspace_column: int
+    goal: FloatArray
 
     @property
     def faulted(self) -> bool:
         return bool(self.flags & SafetyFlag.FAULT)
+
+
+def _finite_vec(v: FloatArray) -> bool:
+    """A finite 3-vector (a goal position or velocity)."""
+    v = np.asarray(v)
+    return v.shape == (3,) and math.isfinite(float(v[0]) + float(v[1]) + float(v[2]))
 
 
 class Controller:
@@ -115,7 +124,9 @@ class Controller:
         self.nullspace = NullspaceDamping(self.params.nullspace_damping, self.params.nullspace_basis)
         use_avoid = avoidance is not None and self.params.use_avoidance
         self.avoidance = AvoidanceField(avoidance, robot.velocity_limit) if use_avoid and avoidance else None
-        self.safety = SafetyLayer(safety or SafetyParams(), robot.effort_limit, self.dt)
+        self.safety = SafetyLayer(
+            safety or SafetyParams(), robot.effort_limit, self.dt, robot.position_limits, robot.velocity_limit
+        )
         self.index = 0
         self._zero = np.zeros(robot.dof)
         self._zero6 = np.zeros(6)
@@ -201,48 +212,40 @@ class Controller:
             lo, hi = self.robot.position_limits
             prm = self.params
             n_active = joint_limit_torque(
-                kin.q,
-                kin.dq,
-                lo,
-                hi,
-                prm.joint_limit_margin,
-                prm.joint_limit_stiffness,
-                prm.joint_limit_damping,
+                kin.q, kin.dq, lo, hi, prm.joint_limit_margin, prm.joint_limit_stiffness, prm.joint_limit_damping,
                 self._tau_jl,
-            )
+            )  # fmt: skip
             if n_active:
                 tau_null = tau_null + self._tau_jl
         tau_cmd = safety.limit(kin.g + tau_task + tau_null)
         e_o = self.impedance.e[3:].copy()
+        index = self.index
+        if goal_p is None and callable(self.goals[index]):
+            goal_p, dgoal_p = self.movement_goal(index, state.t)
+        goal = goal_p if goal_p is not None else self.dmp.goal_p
+        if not _finite_vec(goal) or (dgoal_p is not None and not _finite_vec(dgoal_p)):
+            safety.flags |= SafetyFlag.GOAL_NONFINITE
+            safety.latch(f"non-finite or malformed goal at t={state.t}: {goal}, {dgoal_p}")
+            goal = self.dmp.goal_p
         if not pause and not safety.fault:
-            if goal_p is None and callable(self.goals[self.index]):
-                goal_p, dgoal_p = self.movement_goal(self.index, state.t)
-            self.dmp.step(self.dt, e_p, de_p, v_obs, goal_p=goal_p, dgoal_p=dgoal_p)
-            self._advance_task(state.t, kin.p, goal_p)
+            try:
+                self.dmp.step(self.dt, e_p, de_p, v_obs, goal_p=goal_p, dgoal_p=dgoal_p)
+            except PliantError as exc:  # never let bad data escape the control step: hold instead
+                safety.latch(f"DMP step rejected its input at t={state.t}: {exc}")
+            else:
+                self._advance_task(state.t, kin.p, goal)
+        flags = int(safety.flags)
         return ControlOutput(
-            state.t,
-            tau_cmd,
-            kin.g,
-            tau_task,
-            tau_null,
-            e_p,
-            e_o,
-            kin.p,
-            kin.Q,
-            ref,
-            signal,
-            int(safety.flags),
-            self.index,
-            self.nullspace.column,
-        )
+            state.t, tau_cmd, kin.g, tau_task, tau_null, e_p, e_o, kin.p, kin.Q, ref, signal, flags, index,
+            self.nullspace.column, goal,
+        )  # fmt: skip
 
-    def _advance_task(self, t: float, p: FloatArray, goal_p: FloatArray | None) -> None:
+    def _advance_task(self, t: float, p: FloatArray, goal: FloatArray) -> None:
         """Start the next movement once this one's phase has decayed and the flange is at its goal."""
         if self.index >= len(self.dmps) - 1:
             return
         dmp = self.dmp
-        g = goal_p if goal_p is not None else dmp.goal_p
-        at_goal = float(np.linalg.norm(p - g)) < self.params.advance_tolerance
+        at_goal = float(np.linalg.norm(p - goal)) < self.params.advance_tolerance
         if dmp.reference.x < dmp.params.done_phase and at_goal:
             ref = self.dmp.reference
             self.index += 1
@@ -262,18 +265,6 @@ class Controller:
         nan3 = np.full(3, np.nan)
         t = state.t if state is not None else (good.t if good is not None else float("nan"))
         return ControlOutput(
-            t,
-            tau,
-            self._g_hold,
-            self._zero,
-            self._zero,
-            nan3,
-            nan3,
-            nan3,
-            np.full(4, np.nan),
-            ref,
-            None,
-            int(safety.flags),
-            self.index,
-            -1,
-        )
+            t, tau, self._g_hold, self._zero, self._zero, nan3, nan3, nan3, np.full(4, np.nan), ref, None,
+            int(safety.flags), self.index, -1, self.dmp.goal_p,
+        )  # fmt: skip

@@ -99,6 +99,8 @@ class SafetyParams:
         stale_timeout: Past this obstacle age [s] the DMP is paused until fresh data arrives.
         max_missed_cycles: Consecutive cycles with a lost packet or a repeated/backward timestamp that latch a fault.
         hold_damping: Joint damping while holding after a fault [Nms/rad].
+        state_position_margin: A measured q this far beyond a position limit is implausible: fault [rad].
+        state_velocity_factor: A measured |dq| above this multiple of the velocity limit is implausible: fault.
     """
 
     torque_limit_fraction: float = 1.0
@@ -107,6 +109,8 @@ class SafetyParams:
     stale_timeout: float = 0.5
     max_missed_cycles: int = 20
     hold_damping: float = 5.0
+    state_position_margin: float = 0.2
+    state_velocity_factor: float = 3.0
 
     def __post_init__(self) -> None:
         if not 0.0 < self.torque_limit_fraction <= 1.0:
@@ -115,7 +119,7 @@ class SafetyParams:
             value = getattr(self, name)
             if not value > 0.0:
                 raise ConfigError(f"{name}: expected a value > 0, got {value}")
-        for name in ("obstacle_speed_bound", "hold_damping"):
+        for name in ("obstacle_speed_bound", "hold_damping", "state_position_margin", "state_velocity_factor"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
                 raise ConfigError(f"{name}: expected a finite value >= 0, got {value}")

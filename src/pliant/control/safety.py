@@ -1,7 +1,8 @@
 """The safety layer between controller and robot (non-safety-rated watchdog; spec safety.md A3, A7).
 
 Policies:
-- Every input and output is checked for finite values. A non-finite robot state latches a fault at once;
+- Every input and output is checked for finite values. A non-finite robot state, or one far outside the joint
+  limits (position beyond a margin, velocity above a multiple of the limit), latches a fault at once;
   a lost packet or a repeated/backward time stamp counts as a missed cycle, and ``max_missed_cycles`` in a
   row latch a fault (libfranka stops after ~20 missed cycles).
 - While faulted the robot holds: gravity compensation at the last good configuration plus joint damping.
@@ -21,7 +22,7 @@ from enum import IntFlag
 import numpy as np
 from numpy.typing import NDArray
 
-from pliant.control._kernels import shape_torque
+from pliant.control._kernels import shape_torque, state_plausible
 from pliant.control.params import SafetyParams
 from pliant.control.state import RobotState
 from pliant.geometry.obstacles import Obstacles
@@ -43,6 +44,8 @@ class SafetyFlag(IntFlag):
     RATE_LIMITED = 128
     TORQUE_NONFINITE = 256
     FAULT = 512
+    STATE_IMPLAUSIBLE = 1024
+    GOAL_NONFINITE = 2048
 
 
 class SafetyLayer:
@@ -52,11 +55,27 @@ class SafetyLayer:
         params: Limits and policies.
         effort_limit: Joint torque limits [Nm], shape (n,).
         dt: Control period [s] (for the rate limit).
+        position_limits: (lower, upper) joint limits [rad]; with ``velocity_limit``, a measured state outside
+            them by more than the configured margins is implausible and latches a fault.
+        velocity_limit: Joint velocity limits [rad/s].
     """
 
-    def __init__(self, params: SafetyParams, effort_limit: FloatArray, dt: float) -> None:
+    def __init__(
+        self,
+        params: SafetyParams,
+        effort_limit: FloatArray,
+        dt: float,
+        position_limits: tuple[FloatArray, FloatArray] | None = None,
+        velocity_limit: FloatArray | None = None,
+    ) -> None:
         self.params = params
         self.tau_max = np.asarray(effort_limit, dtype=float) * params.torque_limit_fraction
+        n = self.tau_max.shape[0]
+        inf = np.full(n, np.inf)
+        lo, hi = position_limits if position_limits is not None else (-inf, inf)
+        self._q_lo, self._q_hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
+        vmax = np.asarray(velocity_limit, dtype=float) if velocity_limit is not None else inf
+        self._dq_max = vmax * params.state_velocity_factor
         self.dt = float(dt)
         self.max_step = params.torque_rate_limit * self.dt
         self.reset()
@@ -89,6 +108,10 @@ class SafetyLayer:
         if q.shape != dq.shape or not math.isfinite(state.t) or not math.isfinite(float(np.sum(q)) + float(np.sum(dq))):
             self.flags |= SafetyFlag.STATE_NONFINITE
             self.latch(f"non-finite robot state at t={state.t}")
+            return False
+        if not state_plausible(q, dq, self._q_lo, self._q_hi, self.params.state_position_margin, self._dq_max):
+            self.flags |= SafetyFlag.STATE_IMPLAUSIBLE
+            self.latch(f"implausible robot state at t={state.t}: q={q}, dq={dq}")
             return False
         if state.t <= self.last_t:
             self._miss(SafetyFlag.TIMESTAMP_STALE, f"repeated or backward time stamp {state.t} <= {self.last_t}")

@@ -166,7 +166,10 @@ class VirtualDMP:
         )
         # A constant-orientation demo reproduced as constant is the normal case: warn only if one side moves.
         deg = status & (DEGENERATE_DEMO | DEGENERATE_NEW)
-        if deg and deg != (DEGENERATE_DEMO | DEGENERATE_NEW):
+        # A constant-orientation demo started a hair away from its goal orientation (e.g. the next movement of
+        # a task, after the obstacle coupling turned the reference by a few mrad) is normal: S = I is right.
+        small_turn = float(np.linalg.norm(e_q0)) < 1e-2 or float(np.linalg.norm(self._eq0_d)) < 1e-2
+        if deg and deg != (DEGENERATE_DEMO | DEGENERATE_NEW) and not small_turn:
             warn_status(status, "orientation")
         cfg, st = self._cfg, self._st
         cfg[K.Y0 : K.Y0 + 3] = y0

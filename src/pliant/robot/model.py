@@ -108,8 +108,8 @@ class RobotModel:
             q = as_array(q, (n,), "q", finite=False)
         if not isinstance(dq, np.ndarray) or dq.dtype != np.float64:
             dq = as_array(dq, (n,), "dq", finite=False)
-        # one scalar test instead of two np.isfinite passes (NaN and inf survive a sum)
-        if q.shape != (n,) or dq.shape != (n,) or not math.isfinite(q.sum() + dq.sum()):
+        # one scalar test instead of two np.isfinite passes (NaN and inf survive a dot product)
+        if q.shape != (n,) or dq.shape != (n,) or not math.isfinite(float(q @ q + dq @ dq)):
             self._raise_bad_state(q, dq)
         c = len(self._cap_link)
         origins = np.empty((n + 1, 3))
@@ -148,7 +148,7 @@ class RobotModel:
         n = self.dof
         as_array(q, (n,), "q")
         as_array(dq, (n,), "dq")
-        raise NonFiniteError(f"q, dq: expected physically sane joint values, got sums overflowing: {q}, {dq}")
+        raise NonFiniteError(f"q, dq: expected physically sane joint values, got squares overflowing: {q}, {dq}")
 
     # -- reference implementations (pure Pinocchio; for tests and cross-checks) ----------------
     def reference_flange(self, q: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:

@@ -2,9 +2,10 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from importlib import resources
 from pathlib import Path
+from typing import Any, TypeVar
 
 import mujoco
 import numpy as np
@@ -28,6 +29,7 @@ from pliant.sim.plant import MuJoCoPlant
 from pliant.sim.scene import PlantOptions, SceneBuilder
 
 FloatArray = NDArray[np.float64]
+T = TypeVar("T")
 
 
 def demo_path(name: str) -> Path:
@@ -113,10 +115,19 @@ def build(config: ScenarioConfig) -> ScenarioSetup:
         raise ScenarioError(f"scenario {config.name!r}: {exc}") from exc
 
 
+def _params(cls: type[T], data: dict[str, Any], section: str) -> T:
+    """Instantiate a parameter dataclass from a config section; unknown keys name the allowed ones."""
+    allowed = {f.name for f in fields(cls)}  # type: ignore[arg-type]
+    unknown = sorted(set(data) - allowed)
+    if unknown:
+        raise ScenarioError(f"{section}.{unknown[0]}: unknown key; expected one of {sorted(allowed)}")
+    return cls(**data)
+
+
 def _build(cfg: ScenarioConfig) -> ScenarioSetup:
     robot = RobotModel(armature=cfg.plant.armature)
     demos = [Demonstration.from_npz(demo_path(m.demo)) for m in cfg.task]
-    dmp_params = DMPParams(**cfg.dmp)
+    dmp_params = _params(DMPParams, cfg.dmp, "dmp")
     dmps = [VirtualDMP.learn(d, dmp_params) for d in demos]
     goals: list[object] = []
     for m in cfg.task:
@@ -126,13 +137,13 @@ def _build(cfg: ScenarioConfig) -> ScenarioSetup:
             goals.append(conveyor_goal(cfg.conveyor, m.goal.conveyor_slot))
         else:
             goals.append(None if m.goal.point is None else np.array(m.goal.point))
-    avoid = AvoidanceParams(**cfg.avoidance) if cfg.avoidance is not None else None
+    avoid = _params(AvoidanceParams, cfg.avoidance, "avoidance") if cfg.avoidance is not None else None
     controller = Controller(
         robot,
         dmps,
-        ControllerParams(**cfg.controller),
+        _params(ControllerParams, cfg.controller, "controller"),
         avoidance=avoid,
-        safety=SafetyParams(**cfg.safety),
+        safety=_params(SafetyParams, cfg.safety, "safety"),
         dt=cfg.plant.control_dt,
         goals=goals,  # type: ignore[arg-type]
     )

@@ -70,7 +70,7 @@ class RunLog:
         shapes = {**CHANNELS, **(extra or {})}
         return cls({k: np.full((n_ticks, *s), np.nan) for k, s in shapes.items()})
 
-    def record(self, out: ControlOutput, q: FloatArray, dq: FloatArray, goal: FloatArray | None) -> None:
+    def record(self, out: ControlOutput, q: FloatArray, dq: FloatArray) -> None:
         """Append one control tick."""
         i = self.length
         c = self.channels
@@ -93,8 +93,7 @@ class RunLog:
         c["phase"][i] = ref.x
         c["flags"][i] = out.flags
         c["dmp_index"][i] = out.dmp_index
-        if goal is not None:
-            c["goal"][i] = goal
+        c["goal"][i] = out.goal
         sig = out.avoidance
         if sig is not None:
             c["m"][i] = sig.m

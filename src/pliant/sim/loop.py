@@ -55,10 +55,9 @@ def run_closed_loop(
             g, dg = goal(state.t)
             out = controller.step(state, obstacles, goal_p=g, dgoal_p=dg)
         else:
-            g = None
             out = controller.step(state, obstacles)
         plant.send(out.tau_cmd)
-        log.record(out, state.q, state.dq, g)
+        log.record(out, state.q, state.dq)
         if record is not None:
             record(k, plant, log)
         if progress and k % 500 == 0:

@@ -1,0 +1,72 @@
+"""Run every paper scenario (and the variants the issues ask about) and print the results table (markdown).
+
+    python scripts/paper_results.py > docs/results.md
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+
+from pliant.scenarios import registry
+
+SPEED = {v: v / (2.0 * math.pi * 0.5) for v in (0.5, 1.0)}  # sinusoid frequency for a peak speed v [m/s]
+
+VARIANTS: list[tuple[str, str, list[str]]] = [
+    ("S1, paper speeds (peak 0.24 m/s)", "s1_three_spheres", []),
+    ("S1, spheres at 0.5 m/s", "s1_three_spheres", [f"obstacles.{i}.motion.frequency={SPEED[0.5]}" for i in range(3)]),
+    ("S1, spheres at 1.0 m/s (report only)", "s1_three_spheres", [f"obstacles.{i}.motion.frequency={SPEED[1.0]}" for i in range(3)]),
+    ("S2, default k_v = tau0", "s2_elbow", []),
+    ("S2, printed k_v = 1", "s2_elbow", ["dmp.k_v=1.0"]),
+    ("S3, push by an undetected hand", "s3_push", []),
+    ("S4, assembly cell", "s4_assembly", []),
+]
+
+
+def _fmt(value: object, unit: str = "", scale: float = 1.0) -> str:
+    if value is None:
+        return "–"
+    if isinstance(value, float):
+        return f"{value * scale:.3g}{unit}"
+    return str(value)
+
+
+def main() -> None:
+    print("| run | min true clearance | final goal error | scenario numbers | checks | RTF |")
+    print("|---|---|---|---|---|---|")
+    for title, name, overrides in VARIANTS:
+        t0 = time.perf_counter()
+        r = registry.run(name, overrides, figures=False).report
+        extra = []
+        if "goal_error_at_1.5T_m" in r:
+            extra.append(f"goal error at 1.5 T {_fmt(r['goal_error_at_1.5T_m'], ' mm', 1e3)}")
+        if "elbow_clearance_m" in r:
+            extra.append(f"elbow clearance {_fmt(r['elbow_clearance_m'], ' m')}")
+            extra.append(f"elbow moved {_fmt(r.get('elbow_displacement_max_m'), ' m')}")
+            extra.append(f"flange deviated {_fmt(r.get('flange_deviation_max_m'), ' m')}")
+        if "time_scale_ratio_min_while_pressed" in r:
+            extra.append(f"min τ/τ0 while pressed {_fmt(r['time_scale_ratio_min_while_pressed'])}")
+            extra.append(f"resumed after {_fmt(r.get('resume_delay_s'), ' s')}")
+            extra.append(f"static-sphere clearance {_fmt(r['big_sphere_clearance_m'], ' m')}")
+        if "placement_errors_m" in r:
+            errs = ", ".join(_fmt(e, " mm", 1e3) for e in r["placement_errors_m"])
+            extra.append(f"placement errors {errs}")
+            extra.append(f"clearance to perceived spheres {_fmt(r['perceived_clearance_m'], ' m')}")
+        for body, c in r["contact"].items():
+            extra.append(
+                f"{body}: peak {c['peak_N']:.0f} N (limit {c['transient_limit_N']:.0f}), "
+                f"steady {c['steady_N']:.0f} N (limit {c['quasi_static_limit_N']:.0f})"
+            )
+        extra.append(f"min joint-limit margin {min(r['min_joint_limit_margin_rad']):.2f} rad")
+        checks = ", ".join(f"{k} {'✓' if v else '✗'}" for k, v in r["passed"].items())
+        print(
+            f"| {title} | {_fmt(r['min_true_clearance_m'], ' m')} | {_fmt(r['final_goal_error_m'], ' mm', 1e3)} | "
+            f"{'; '.join(extra)} | {checks} | {r['real_time_factor']:.1f}× |",
+            flush=True,
+        )
+        print(f"{title}: {time.perf_counter() - t0:.1f} s", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,139 @@
+"""§A7 #3 (obstacle spawned inside the robot) and #10/#18 (teleporting obstacle), reaching task, 1 ms."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from reliability_fixtures import (
+    Q_START,
+    RATE_EPS,
+    RATE_LIMIT,
+    capsule_frame,
+    max_rate_step,
+    run,
+    sphere,
+    sphere_clearance,
+    torque_series,
+)
+
+from pliant.control.safety import SafetyFlag
+from pliant.robot.model import RobotModel
+
+pytestmark = pytest.mark.slow
+DT = 0.001
+LINK4 = 2  # capsule C3 is carried by iiwa_link_4
+LINK6 = 4  # capsule C5 is carried by iiwa_link_6
+
+
+@pytest.fixture(scope="module")
+def geo():
+    """A second model for the test's own geometry (the controller's model is not touched)."""
+    return RobotModel()
+
+
+def _common_checks(ctrl, outs):
+    taus = torque_series(outs)
+    assert np.all(np.isfinite(taus))
+    assert np.all(np.abs(taus) <= ctrl.robot.effort_limit + 1e-12)
+    assert max_rate_step(taus) <= RATE_LIMIT * DT + RATE_EPS
+    dq_obs = np.array([o.avoidance.dq_obs for o in outs])
+    vmax = ctrl.avoidance.params.velocity_fraction * ctrl.robot.velocity_limit
+    assert np.all(np.abs(dq_obs) <= vmax * (1 + 1e-12))  # the uniform saturation bound, per joint
+    assert not any(o.faulted for o in outs)
+    return taus, dq_obs
+
+
+@pytest.fixture(scope="module")
+def spawned(loop_factory, geo):
+    """A static r = 0.1 m sphere centred on the midpoint of link 4's capsule at t = 0, 1.5 s."""
+    center, _, _ = capsule_frame(geo, Q_START, LINK4)
+    ctrl, plant = loop_factory()
+    obs = sphere(center, 0.1)
+    qs = []
+
+    def hook(t, p):
+        qs.append(p.data.qpos[:7].copy())
+        return obs
+
+    outs = run(ctrl, plant, 1.5, hook)
+    clearance = np.array([sphere_clearance(geo, q, center, 0.1).min() for q in qs])
+    return ctrl, plant, outs, clearance
+
+
+def test_spawned_inside_bounded_torque_rate_and_avoidance_velocity(spawned):
+    ctrl, plant, outs, clearance = spawned
+    _, dq_obs = _common_checks(ctrl, outs)
+    assert clearance[0] == pytest.approx(-0.225, abs=1e-9)  # centre on the axis: -(0.125 + 0.1) m
+    # the signal saturates (the deepest possible penetration) and the metric stays at its floor-bounded value
+    assert np.abs(dq_obs[0] / (0.5 * ctrl.robot.velocity_limit)).max() == pytest.approx(1.0, abs=1e-9)
+    assert not plant.warnings()
+
+
+def test_spawned_inside_clears_within_one_second(spawned):
+    """Measured: the arm is pushed out and the true clearance is > 0 from t = 0.96 s (plant geometry)."""
+    _, _, outs, clearance = spawned
+    t = np.array([o.t for o in outs])
+    assert np.all(clearance[t > 1.0] > 0.0)
+    # the controller's own d_min agrees with the independent numpy distance on the plant's q
+    d_min = np.array([o.avoidance.d_min for o in outs])
+    np.testing.assert_allclose(d_min, clearance, atol=1e-9)
+
+
+def _teleport_hook(geo, capsule, t_jump, t_back, radius, gap):
+    """Sphere 2 m from the capsule's axis until t_jump, then ``gap`` from its surface, then the other side."""
+    state = {}
+
+    def hook(t, p):
+        q = p.data.qpos[:7].copy()
+        if t < t_jump - 1e-9:
+            c, n, _ = capsule_frame(geo, q, capsule)
+            return sphere(c + 2.0 * n, radius)
+        if "near" not in state:
+            c, n, rc = capsule_frame(geo, q, capsule)
+            state["near"], state["far"] = c + n * (rc + gap + radius), c - n * (rc + gap + radius)
+            state["q_jump"] = q
+        return sphere(state["near"] if t < t_back - 1e-9 else state["far"], radius)
+
+    return hook, state
+
+
+@pytest.mark.parametrize("capsule", range(6), ids=[f"C{i + 1}" for i in range(6)])
+def test_teleporting_obstacle_keeps_torque_and_rate_limits(loop_factory, geo, capsule):
+    """A r = 5 cm sphere jumps from 2 m to 5 cm of capsule C_i at t = 1 s and to the other side at t = 2 s."""
+    ctrl, plant = loop_factory()
+    hook, state = _teleport_hook(geo, capsule, 1.0, 2.0, 0.05, 0.05)
+    outs = run(ctrl, plant, 2.5, hook)
+    _, dq_obs = _common_checks(ctrl, outs)
+    assert sphere_clearance(geo, state["q_jump"], state["near"], 0.05)[capsule] == pytest.approx(0.05, abs=1e-9)
+    assert not plant.warnings()
+    jump = np.array([o.t for o in outs]).searchsorted(1.0)
+    # before the jump the far sphere adds nothing: q̇_obs = 0 exactly; right after it the signal is active
+    assert np.all(dq_obs[: jump - 1] == 0.0)
+    assert np.linalg.norm(dq_obs[jump + 1]) > 0.0
+
+
+def test_teleport_next_to_link6_is_rate_limited_not_passed_through(loop_factory, geo):
+    """Link 6 (C5): the unshaped torque jumps 27 Nm in one tick; the command moves 1 Nm per tick."""
+    ctrl, plant = loop_factory()
+    hook, _ = _teleport_hook(geo, LINK6, 1.0, 2.0, 0.05, 0.05)
+    outs = run(ctrl, plant, 2.5, hook)
+    taus, _ = _common_checks(ctrl, outs)
+    raw = np.array([o.tau_gravity + o.tau_task + o.tau_null for o in outs])
+    assert np.abs(np.diff(raw, axis=0)).max() > 10.0 * RATE_LIMIT * DT  # the jump is real ...
+    assert max_rate_step(taus) <= RATE_LIMIT * DT + RATE_EPS  # ... and the layer shapes it
+    assert sum(bool(o.flags & SafetyFlag.RATE_LIMITED) for o in outs) > 5
+
+
+@pytest.mark.xfail(
+    strict=True,
+    raises=AssertionError,
+    reason="catalogue #18 asks EE speed <= 0.5 m/s after a teleport; measured 0.71 m/s (C5, the jump to "
+    "the other side): q̇_obs is bounded per joint (0.5 x limits) but nothing bounds ||J q̇_obs||",
+)
+def test_teleport_keeps_flange_speed_below_half_a_metre_per_second(loop_factory, geo):
+    ctrl, plant = loop_factory()
+    hook, _ = _teleport_hook(geo, LINK6, 1.0, 2.0, 0.05, 0.05)
+    outs = run(ctrl, plant, 3.0, hook)
+    p = np.array([o.p for o in outs])
+    speed = np.linalg.norm(np.diff(p, axis=0), axis=1) / DT
+    assert speed.max() <= 0.5
