@@ -1,6 +1,6 @@
 """Run every paper scenario (and the variants the issues ask about) and print the results table (markdown).
 
-    python scripts/paper_results.py > docs/results.md
+python scripts/paper_results.py > docs/results.md
 """
 
 from __future__ import annotations
@@ -13,10 +13,19 @@ from pliant.scenarios import registry
 
 SPEED = {v: v / (2.0 * math.pi * 0.5) for v in (0.5, 1.0)}  # sinusoid frequency for a peak speed v [m/s]
 
+
+def _speed(v: float) -> list[str]:
+    return [f"obstacles.{i}.motion.frequency={SPEED[v]}" for i in range(3)]
+
+
 VARIANTS: list[tuple[str, str, list[str]]] = [
     ("S1, paper speeds (peak 0.24 m/s)", "s1_three_spheres", []),
-    ("S1, spheres at 0.5 m/s", "s1_three_spheres", [f"obstacles.{i}.motion.frequency={SPEED[0.5]}" for i in range(3)]),
-    ("S1, spheres at 1.0 m/s (report only)", "s1_three_spheres", [f"obstacles.{i}.motion.frequency={SPEED[1.0]}" for i in range(3)]),
+    ("S1, spheres at 0.5 m/s", "s1_three_spheres", _speed(0.5)),
+    (
+        "S1, spheres at 1.0 m/s (report only)",
+        "s1_three_spheres",
+        _speed(1.0),
+    ),
     ("S2, default k_v = tau0", "s2_elbow", []),
     ("S2, printed k_v = 1", "s2_elbow", ["dmp.k_v=1.0"]),
     ("S3, push by an undetected hand", "s3_push", []),

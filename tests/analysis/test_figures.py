@@ -112,7 +112,12 @@ def test_path_figure_draws_demo_executed_and_obstacles(saved):
     by_label = {ln.get_label(): ln for ln in ax.lines}
     np.testing.assert_allclose(np.array(by_label["executed"].get_data_3d()).T, saved["p"])
     np.testing.assert_allclose(np.array(by_label["demonstrated"].get_data_3d()).T, saved.static["demo_p"])
-    np.testing.assert_allclose(np.array(by_label["b centre"].get_data_3d()).T, saved["obstacle_centers"][:, 1])
+    # obstacle paths are drawn where they are within 0.6 m of the executed path's bounding box
+    b = saved["obstacle_centers"][:, 1]
+    lo, hi = saved["p"].min(axis=0) - 0.6, saved["p"].max(axis=0) + 0.6
+    near = np.all((b >= lo) & (b <= hi), axis=1)
+    assert 0 < near.sum() < len(b)  # the test data leaves the box: the rule is exercised
+    np.testing.assert_allclose(np.array(by_label["b centre"].get_data_3d()).T, b[near])
     assert "figure_test" in ax.get_title()
     late = fg.fig_path(saved, t_start=3.0).axes[0]
     executed = next(ln for ln in late.lines if ln.get_label() == "executed")
