@@ -72,15 +72,19 @@ def harmonic_metric(
         raise ShapeError("pairs: expected every obstacle column to pair with a positively weighted capsule")
     dt = np.maximum(np.minimum(d, d_max), d_min)
     wf = np.where(mask, w[:, None] / w_col[None, :], 0.0)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inv = np.where(mask, np.where(dt == 0.0, np.inf, wf / dt), 0.0)
-        total = inv.sum() + ((n - n_obs) / d_max if n > n_obs else 0.0)
-        m = min(float(n / total), d_max)  # m <= d_max exactly; n / total may round above it
-        if m == 0.0 or not math.isfinite(m):
-            return m, np.zeros(d.shape)
-        # (m / d)^2 instead of m^2 / d^2: m / d_ij <= N W / w_i stays bounded where d^2 underflows
-        ratio = np.where(dt > 0.0, m / np.where(dt > 0.0, dt, 1.0), 0.0)
-        grad = np.where(mask & (d < d_max), ratio * ratio * wf / n, 0.0)
+    if np.any(mask & (dt <= 0.0)):
+        return 0.0, np.zeros(d.shape)  # contact without a floor: m = 0 (eq. 11), gradient not unique
+    # Sums of reciprocals, scaled by the smallest distance so that 1/d cannot overflow for tiny (even
+    # subnormal) distances: sum_ij wf_ij / d_ij = (1/d_lo) sum_ij wf_ij (d_lo / d_ij), every ratio <= 1.
+    d_lo = float(np.min(np.where(mask, dt, np.inf)))
+    scaled = float(np.where(mask, wf * (d_lo / np.where(mask, dt, 1.0)), 0.0).sum())
+    if n > n_obs:
+        scaled += (n - n_obs) * (d_lo / d_max)
+    # a (weighted) harmonic mean lies between the smallest and the largest value; rounding may step outside
+    m = min(max(d_lo * (n / scaled), d_lo), d_max)
+    # (m / d)^2 instead of m^2 / d^2: m / d_ij <= N W / w_i stays bounded where d^2 underflows
+    ratio = np.where(mask, m / np.where(mask, dt, 1.0), 0.0)
+    grad = np.where(mask & (d < d_max), ratio * ratio * wf / n, 0.0)
     return m, grad
 
 
