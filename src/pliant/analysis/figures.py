@@ -120,6 +120,10 @@ def fig_error_time_scale(log: RunLog) -> Figure | None:
     return _finish(fig, [a1, a2])
 
 
+#: Upper end of the clearance plot [m]: above ~rho + 0.2 m nothing avoids anything.
+CLEARANCE_VIEW = 0.6
+
+
 def fig_clearance(log: RunLog) -> Figure | None:
     """True minimum signed distance [m] of each capsule C1..C6 to any obstacle over time, zero drawn."""
     d = channel(log, "true_clearance")
@@ -131,6 +135,10 @@ def fig_clearance(log: RunLog) -> Figure | None:
     ax.axhline(0.0, color="k", lw=0.8, ls="--")
     ax.set_ylabel("min. distance [m]")
     ax.legend(loc="best", ncol=3, fontsize="small")
+    finite = d[np.isfinite(d)]
+    if finite.size:  # the interesting range is near contact: parked obstacles would flatten it
+        lo = min(float(finite.min()), 0.0) - 0.02
+        ax.set_ylim(lo, max(min(float(finite.max()), CLEARANCE_VIEW), lo + 0.1))
     return _finish(fig, [ax])
 
 

@@ -34,6 +34,7 @@ class _Recorder:
         self.robot_geoms = set(self.cap_geoms.tolist())
         self.phys_geom = {pb.geom_id: i for i, pb in enumerate(self.setup.physical)}
         self.elbow_body = m.body("iiwa_link_4").id
+        self.floor_geom = m.geom("workbench").id if "workbench" in [m.geom(i).name for i in range(m.ngeom)] else -1
         self.force6 = np.zeros(6)
         self.truth: Obstacles | None = None
 
@@ -61,17 +62,22 @@ class _Recorder:
         if truth.n_planes:  # the workbench z = 0: the lower endpoint minus the radius
             c["table_clearance"][k] = (np.minimum(A[:, 2], B[:, 2]) - self.cap_radius).min()
         c["elbow"][k] = d.xpos[self.elbow_body]
-        if self.phys_geom:
-            forces = np.zeros(len(self.phys_geom))
-            for j in range(d.ncon):
-                con = d.contact[j]
-                g1, g2 = int(con.geom1), int(con.geom2)
-                body = self.phys_geom.get(g1, self.phys_geom.get(g2))
-                if body is None or not ({g1, g2} & self.robot_geoms):
-                    continue
-                mujoco.mj_contactForce(plant.model, d, j, self.force6)
+        # every robot contact: with a physical body (per body) or with the workbench
+        forces = np.zeros(len(self.phys_geom))
+        floor = 0.0
+        for j in range(d.ncon):
+            con = d.contact[j]
+            g1, g2 = int(con.geom1), int(con.geom2)
+            if not ({g1, g2} & self.robot_geoms):
+                continue
+            mujoco.mj_contactForce(plant.model, d, j, self.force6)
+            body = self.phys_geom.get(g1, self.phys_geom.get(g2))
+            if body is not None:
                 forces[body] += abs(self.force6[0])
-            c["contact_force"][k] = forces
+            elif self.floor_geom in (g1, g2):
+                floor += abs(self.force6[0])
+        c["contact_force"][k] = forces
+        c["table_contact_force"][k] = floor
 
 
 def run_config(config: ScenarioConfig, *, progress: bool = False) -> tuple[RunLog, ScenarioSetup]:
@@ -89,6 +95,7 @@ def run_config(config: ScenarioConfig, *, progress: bool = False) -> tuple[RunLo
         "obstacle_radii": (n_spheres,),
         "elbow": (3,),
         "contact_force": (n_phys,),
+        "table_contact_force": (),
         "push_force": (3,),
     }
     recorder = _Recorder(setup)
