@@ -112,11 +112,9 @@ def test_nonlinear_effects_on_request(robot):
         (np.zeros(7), np.zeros((7, 1)), ShapeError, r"dq: expected shape \(7,\)"),
         (np.array([np.nan] + [0.0] * 6), np.zeros(7), NonFiniteError, "q: expected finite"),
         (np.zeros(7), np.array([np.inf] + [0.0] * 6), NonFiniteError, "dq: expected finite"),
-        (np.full(7, 1e308), np.full(7, 1e308), NonFiniteError, "physically sane"),
         ("abc", np.zeros(7), ShapeError, "numeric array"),
     ],
 )
-@pytest.mark.filterwarnings("ignore:overflow encountered")
 def test_bad_state_raises(robot, q, dq, error, match):
     with pytest.raises(error, match=match):
         robot.update(q, dq)

@@ -227,11 +227,12 @@ def joint_limit_torque(q, dq, lower, upper, margin, stiffness, damping, tau):
 
 
 @njit(cache=True)
-def state_plausible(q, dq, lower, upper, margin, dq_max):
-    """True when every q is within its limits +- margin and every |dq| <= dq_max (also False for NaN)."""
+def state_check(q, dq, lower, upper, margin, dq_max):
+    """0: plausible; 1: a NaN/inf in q or dq; 2: q beyond its limits +- margin or |dq| > dq_max."""
+    code = 0
     for k in range(q.shape[0]):
-        if not (lower[k] - margin <= q[k] <= upper[k] + margin):
-            return False
-        if not (abs(dq[k]) <= dq_max[k]):
-            return False
-    return True
+        if not (np.isfinite(q[k]) and np.isfinite(dq[k])):
+            return 1
+        if not (lower[k] - margin <= q[k] <= upper[k] + margin) or abs(dq[k]) > dq_max[k]:
+            code = 2
+    return code

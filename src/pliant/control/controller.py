@@ -29,6 +29,8 @@ FloatArray = NDArray[np.float64]
 MovingGoal = Callable[[float], tuple[FloatArray, FloatArray]]
 
 _NO_OBSTACLES = Obstacles()
+_DROPPED = int(SafetyFlag.OBSTACLES_DROPPED)
+_GOAL_NONFINITE = int(SafetyFlag.GOAL_NONFINITE)
 
 
 @dataclass(frozen=True, slots=True)
@@ -202,7 +204,7 @@ class Controller:
         signal = self.avoidance.evaluate(kin, obs) if self.avoidance is not None else None
         if signal is not None:
             if signal.dropped:
-                safety.flags |= SafetyFlag.OBSTACLES_DROPPED
+                safety.flags |= _DROPPED
             dq_obs, v_obs = signal.dq_obs, signal.v_obs
         else:
             dq_obs, v_obs = self._zero, self._zero6
@@ -224,7 +226,7 @@ class Controller:
             goal_p, dgoal_p = self.movement_goal(index, state.t)
         goal = goal_p if goal_p is not None else self.dmp.goal_p
         if not _finite_vec(goal) or (dgoal_p is not None and not _finite_vec(dgoal_p)):
-            safety.flags |= SafetyFlag.GOAL_NONFINITE
+            safety.flags |= _GOAL_NONFINITE
             safety.latch(f"non-finite or malformed goal at t={state.t}: {goal}, {dgoal_p}")
             goal = self.dmp.goal_p
         if not pause and not safety.fault:
@@ -234,7 +236,7 @@ class Controller:
                 safety.latch(f"DMP step rejected its input at t={state.t}: {exc}")
             else:
                 self._advance_task(state.t, kin.p, goal)
-        flags = int(safety.flags)
+        flags = safety.flags
         return ControlOutput(
             state.t, tau_cmd, kin.g, tau_task, tau_null, e_p, e_o, kin.p, kin.Q, ref, signal, flags, index,
             self.nullspace.column, goal,

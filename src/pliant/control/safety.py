@@ -18,11 +18,12 @@ from __future__ import annotations
 
 import math
 from enum import IntFlag
+from types import SimpleNamespace
 
 import numpy as np
 from numpy.typing import NDArray
 
-from pliant.control._kernels import shape_torque, state_plausible
+from pliant.control._kernels import shape_torque, state_check
 from pliant.control.params import SafetyParams
 from pliant.control.state import RobotState
 from pliant.geometry.obstacles import Obstacles
@@ -46,6 +47,10 @@ class SafetyFlag(IntFlag):
     FAULT = 512
     STATE_IMPLAUSIBLE = 1024
     GOAL_NONFINITE = 2048
+
+
+#: The flag values as plain ints: IntFlag arithmetic costs ~1 us per operation, several times per tick.
+_F = SimpleNamespace(**{name: int(member) for name, member in SafetyFlag.__members__.items()})
 
 
 class SafetyLayer:
@@ -88,40 +93,43 @@ class SafetyLayer:
         self.last_t = -math.inf
         self.last_tau: FloatArray | None = None
         self.last_good_state: RobotState | None = None
-        self.flags = SafetyFlag.NONE
+        self.flags: int = _F.NONE
 
     def latch(self, reason: str) -> None:
         """Enter the fault state (idempotent; keeps the first reason)."""
         if not self.fault:
             self.fault = True
             self.fault_reason = reason
-        self.flags |= SafetyFlag.FAULT
+        self.flags |= _F.FAULT
 
     # -- inputs --------------------------------------------------------------------------------
     def check_state(self, state: RobotState | None) -> bool:
         """True when the controller may use ``state`` this cycle. Starts the cycle's flags."""
-        self.flags = SafetyFlag.FAULT if self.fault else SafetyFlag.NONE
+        self.flags = _F.FAULT if self.fault else _F.NONE
         if state is None:
-            self._miss(SafetyFlag.PACKET_LOST, "packet lost")
+            self._miss(_F.PACKET_LOST, "packet lost")
             return False
         q, dq = state.q, state.dq
-        if q.shape != dq.shape or not math.isfinite(state.t) or not math.isfinite(float(np.sum(q)) + float(np.sum(dq))):
-            self.flags |= SafetyFlag.STATE_NONFINITE
-            self.latch(f"non-finite robot state at t={state.t}")
+        code = 1
+        if q.shape == dq.shape == self._q_lo.shape and math.isfinite(state.t):
+            code = state_check(q, dq, self._q_lo, self._q_hi, self.params.state_position_margin, self._dq_max)
+        if code == 1:
+            self.flags |= _F.STATE_NONFINITE
+            self.latch(f"non-finite or malformed robot state at t={state.t}")
             return False
-        if not state_plausible(q, dq, self._q_lo, self._q_hi, self.params.state_position_margin, self._dq_max):
-            self.flags |= SafetyFlag.STATE_IMPLAUSIBLE
+        if code == 2:
+            self.flags |= _F.STATE_IMPLAUSIBLE
             self.latch(f"implausible robot state at t={state.t}: q={q}, dq={dq}")
             return False
         if state.t <= self.last_t:
-            self._miss(SafetyFlag.TIMESTAMP_STALE, f"repeated or backward time stamp {state.t} <= {self.last_t}")
+            self._miss(_F.TIMESTAMP_STALE, f"repeated or backward time stamp {state.t} <= {self.last_t}")
             return False
         self.missed = 0
         self.last_t = state.t
         self.last_good_state = state
         return not self.fault
 
-    def _miss(self, flag: SafetyFlag, reason: str) -> None:
+    def _miss(self, flag: int, reason: str) -> None:
         self.flags |= flag
         self.missed += 1
         if self.missed >= self.params.max_missed_cycles:
@@ -133,11 +141,11 @@ class SafetyLayer:
             return obstacles, False
         age = t - obstacles.timestamp
         if not math.isfinite(age):
-            self.flags |= SafetyFlag.OBSTACLES_STALE | SafetyFlag.DMP_PAUSED
+            self.flags |= _F.OBSTACLES_STALE | _F.DMP_PAUSED
             return obstacles, True
         if age <= 1e-9:
             return obstacles, False
-        self.flags |= SafetyFlag.OBSTACLES_STALE
+        self.flags |= _F.OBSTACLES_STALE
         grow = self.params.obstacle_speed_bound * age
         o = obstacles
         assert o.sphere_velocities is not None and o.plane_influence is not None
@@ -155,7 +163,7 @@ class SafetyLayer:
         )
         pause = age > self.params.stale_timeout
         if pause:
-            self.flags |= SafetyFlag.DMP_PAUSED
+            self.flags |= _F.DMP_PAUSED
         return inflated, pause
 
     # -- outputs -------------------------------------------------------------------------------
@@ -172,13 +180,13 @@ class SafetyLayer:
         last = self.last_tau if self.last_tau is not None else self.tau_max
         bits = shape_torque(tau, self.tau_max, last, self.last_tau is not None, self.max_step, out)
         if bits & 4:
-            self.flags |= SafetyFlag.TORQUE_NONFINITE
+            self.flags |= _F.TORQUE_NONFINITE
             self.latch("non-finite torque from the controller")
             hold = self.last_tau.copy() if self.last_tau is not None else np.zeros_like(self.tau_max)
             bits = shape_torque(hold, self.tau_max, last, self.last_tau is not None, self.max_step, out)
         if bits & 1:
-            self.flags |= SafetyFlag.TORQUE_CLIPPED
+            self.flags |= _F.TORQUE_CLIPPED
         if bits & 2:
-            self.flags |= SafetyFlag.RATE_LIMITED
+            self.flags |= _F.RATE_LIMITED
         self.last_tau = out
         return out

@@ -146,3 +146,12 @@ def rotation_to_quaternion(R, out):
     out[1] = x / nrm
     out[2] = y / nrm
     out[3] = z / nrm
+
+
+@njit(cache=True)
+def all_finite(q, dq):
+    """True when every entry of q and dq is finite (one pass, no temporaries)."""
+    for k in range(q.shape[0]):
+        if not (np.isfinite(q[k]) and np.isfinite(dq[k])):
+            return False
+    return True

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +10,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from pliant._validate import as_array
 from pliant.errors import ConfigError, ModelError, NonFiniteError
-from pliant.robot._fk_kernel import chain_kinematics, rotation_to_quaternion
+from pliant.robot._fk_kernel import all_finite, chain_kinematics, rotation_to_quaternion
 from pliant.robot.description import DEFAULT_ARMATURE, FLANGE_FRAME, RobotDescription
 from pliant.robot.kinematics import CapsuleCover, Kinematics
 
@@ -108,8 +107,7 @@ class RobotModel:
             q = as_array(q, (n,), "q", finite=False)
         if not isinstance(dq, np.ndarray) or dq.dtype != np.float64:
             dq = as_array(dq, (n,), "dq", finite=False)
-        # one scalar test instead of two np.isfinite passes (NaN and inf survive a dot product)
-        if q.shape != (n,) or dq.shape != (n,) or not math.isfinite(float(q @ q + dq @ dq)):
+        if q.shape != (n,) or dq.shape != (n,) or not all_finite(q, dq):
             self._raise_bad_state(q, dq)
         c = len(self._cap_link)
         origins = np.empty((n + 1, 3))
@@ -148,7 +146,7 @@ class RobotModel:
         n = self.dof
         as_array(q, (n,), "q")
         as_array(dq, (n,), "dq")
-        raise NonFiniteError(f"q, dq: expected physically sane joint values, got squares overflowing: {q}, {dq}")
+        raise NonFiniteError(f"q, dq: expected finite joint values, got {q}, {dq}")
 
     # -- reference implementations (pure Pinocchio; for tests and cross-checks) ----------------
     def reference_flange(self, q: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:

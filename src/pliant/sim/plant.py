@@ -35,10 +35,15 @@ class MuJoCoPlant:
         self.control_dt = float(control_dt)
         self.qadr = np.array([model.joint(n).qposadr[0] for n in joint_names])
         self.vadr = np.array([model.joint(n).dofadr[0] for n in joint_names])
+        # the robot's joints come first in a SceneBuilder model: slices are cheaper than index arrays
+        n_j = len(joint_names)
+        self._q_index: slice | np.ndarray = slice(0, n_j) if np.array_equal(self.qadr, np.arange(n_j)) else self.qadr
+        self._v_index: slice | np.ndarray = slice(0, n_j) if np.array_equal(self.vadr, np.arange(n_j)) else self.vadr
         self.n = len(joint_names)
         self._flange_site = model.site(FLANGE_SITE).id
         self._flange_body = model.body(FLANGE_FRAME).id
         self._force = np.zeros(3)
+        self._pushing = False
         self._jac = np.zeros((3, model.nv))
         self._mocap = {
             model.body(i).name: int(model.body_mocapid[i]) for i in range(model.nbody) if model.body_mocapid[i] >= 0
@@ -58,13 +63,13 @@ class MuJoCoPlant:
 
     def read(self) -> RobotState:
         d = self.data
-        return RobotState(float(d.time), d.qpos[self.qadr].copy(), d.qvel[self.vadr].copy())
+        return RobotState(float(d.time), d.qpos[self._q_index].copy(), d.qvel[self._v_index].copy())
 
     def send(self, tau: FloatArray) -> None:
         """Apply ``tau`` [Nm] for one control period (zero-order hold) and step the physics."""
         d = self.data
         d.ctrl[: self.n] = tau
-        if self._force.any():
+        if self._pushing:
             mujoco.mj_jacSite(self.model, d, self._jac, None, self._flange_site)
             d.qfrc_applied[:] = self._jac.T @ self._force
         mujoco.mj_step(self.model, d, nstep=self.substeps)
@@ -72,7 +77,8 @@ class MuJoCoPlant:
     def push_flange(self, force: ArrayLike) -> None:
         """An external force [N] (world frame) at the flange point, held until changed (zeros: release)."""
         self._force = np.asarray(force, dtype=float).copy()
-        if not self._force.any():
+        self._pushing = bool(self._force.any())
+        if not self._pushing:
             self.data.qfrc_applied[:] = 0.0
 
     def set_mocap(self, name: str, pos: ArrayLike, quat: ArrayLike | None = None) -> None:
