@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -41,29 +43,37 @@ def test_wrench_equals_independent_formula(robot, random_configs):
 
 
 def test_q_and_minus_q_give_the_same_torque(robot, random_configs):
+    """Flipping the sign of the desired and of the measured quaternion leaves the torque unchanged (1e-9)."""
     rng = np.random.default_rng(12)
     law = ImpedanceLaw(ControllerParams(), robot.pin_model, robot.flange_frame_id)
     for q in random_configs[:100]:
         kin = robot.update(q, rng.normal(0, 0.5, 7))
+        flipped = replace(kin, Q=-kin.Q)
         y, dy, ddy, Q_d, w_d, dw_d = _random_reference(rng, kin)
         t1 = law.torque(kin, y, dy, ddy, Q_d, w_d, dw_d)
-        t2 = law.torque(kin, y, dy, ddy, -Q_d, w_d, dw_d)
-        np.testing.assert_allclose(t1, t2, atol=1e-9)
+        np.testing.assert_allclose(law.torque(kin, y, dy, ddy, -Q_d, w_d, dw_d), t1, atol=1e-9)
+        np.testing.assert_allclose(law.torque(flipped, y, dy, ddy, Q_d, w_d, dw_d), t1, atol=1e-9)
+        np.testing.assert_allclose(law.torque(flipped, y, dy, ddy, -Q_d, w_d, dw_d), t1, atol=1e-9)
 
 
-def test_no_jump_across_180_degrees(robot):
-    """Errors of 179.9 and 180.1 degrees about one axis: the torque changes by less than 1 Nm... apart from the
-    unavoidable sign flip of the shortest rotation, whose torque magnitude stays bounded by K * pi."""
+def test_error_across_180_degrees_is_the_mirrored_shortest_rotation(robot):
+    """At 179.9 and 180.1 degrees about z the error has the same magnitude (179.9 degrees, never 2 pi wrapped)
+    and opposite sign, and the torques are mirror images: equal norms, bounded by the stiffness times pi.
+    (The sign flip itself is the known gap without hysteresis: tests/reliability/test_orientation.py.)"""
     law = ImpedanceLaw(ControllerParams(), robot.pin_model, robot.flange_frame_id)
-    q = np.array([0.0, 0.6, 0.0, -1.4, 0.0, 1.0, 0.0])
-    kin = robot.update(q, np.zeros(7))
+    kin = robot.update(np.array([0.0, 0.6, 0.0, -1.4, 0.0, 1.0, 0.0]), np.zeros(7))
     z = np.zeros(3)
-    taus = []
+    taus, errors = [], []
     for deg in (179.9, 180.1):
         Q_d = quat.quat_mul(quat.quat_exp(0.5 * np.radians(deg) * np.array([0, 0, 1.0])), kin.Q)
         taus.append(law.torque(kin, kin.p, z, z, Q_d, z, z))
-        assert np.linalg.norm(law.e[3:]) <= np.pi + 1e-9
-    assert all(np.all(np.isfinite(t)) for t in taus)
+        errors.append(law.e[3:].copy())
+    for e in errors:
+        assert np.linalg.norm(e) == pytest.approx(np.radians(179.9), abs=1e-9)
+    np.testing.assert_allclose(errors[0], -errors[1], atol=1e-9)
+    assert np.linalg.norm(taus[0]) == pytest.approx(np.linalg.norm(taus[1]), rel=1e-9)
+    k_rot = ControllerParams().stiffness[3]
+    assert np.linalg.norm(taus[0]) <= np.linalg.norm(kin.J[3:].T, 2) * k_rot * np.pi
 
 
 def test_ideal_mode_realises_the_reference_acceleration(robot):

@@ -22,7 +22,9 @@ class AvoidanceParams:
     Attributes:
         kappa: Gain κ of eq. (14) (its unit depends on the law) [paper: 8].
         rho: Reference level ρ of the metric and saturation distance d_max [m] [paper: 0.38].
-        d_min: Distance floor that keeps m > 0 at and inside contact [m] (spec Sec. 2.2).
+        d_min: Distance floor that keeps m > 0 at and inside contact [m] (spec Sec. 2.2). It applies to the
+            scaled distance ``d'`` below, so a pair with a shorter influence distance is floored at the
+            physical distance ``d_min · influence / ρ`` (the floor is a numerical guard, not a clearance).
         influence: Influence distance of spheres and capsules [m]; ``None`` means ρ. A pair's distance is
             scaled ``d' = d ρ / influence`` before saturation at ρ, so it is active for ``d < influence``.
             Planes use ``Obstacles.plane_influence`` (NaN there falls back to this value).

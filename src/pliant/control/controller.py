@@ -75,6 +75,11 @@ class ControlOutput:
         return bool(self.flags & SafetyFlag.FAULT)
 
 
+def _frozen(a: FloatArray) -> FloatArray:
+    a.setflags(write=False)
+    return a
+
+
 def _finite_vec(v: FloatArray) -> bool:
     """A finite 3-vector (a goal position or velocity)."""
     v = np.asarray(v)
@@ -130,8 +135,12 @@ class Controller:
             safety or SafetyParams(), robot.effort_limit, self.dt, robot.position_limits, robot.velocity_limit
         )
         self.index = 0
-        self._zero = np.zeros(robot.dof)
-        self._zero6 = np.zeros(6)
+        # Shared constants handed out in every ControlOutput: read-only, so no caller can corrupt the next tick.
+        self._zero = _frozen(np.zeros(robot.dof))
+        self._zero6 = _frozen(np.zeros(6))
+        self._nan3 = _frozen(np.full(3, np.nan))
+        self._nan4 = _frozen(np.full(4, np.nan))
+        self._last_obstacles = _NO_OBSTACLES
         self._started = False
         self._jl_margin = self.params.joint_limit_margin
         self._tau_jl = np.zeros(robot.dof)
@@ -154,6 +163,7 @@ class Controller:
         self.dmp.reset(kin.p, kin.Q, goal_p=self.movement_goal(0, state.t)[0])
         self.safety.reset()
         self._g_hold = kin.g
+        self._last_obstacles = _NO_OBSTACLES
         self._started = True
 
     def movement_goal(self, index: int, t: float) -> tuple[FloatArray | None, FloatArray | None]:
@@ -177,14 +187,17 @@ class Controller:
 
         Args:
             state: The measured robot state, or ``None`` for a lost packet.
-            obstacles: What perception sees now (rows with NaN are dropped and counted).
+            obstacles: What perception sees now (rows with NaN are dropped and counted). ``None`` means no new
+                observation this tick: the last one is reused with its old time stamp, so the stale policy
+                (growing radii, then a DMP pause) applies. Pass ``Obstacles()`` for "nothing there".
             goal_p: Current position goal [m] for a moving goal (eq. 15); ``None`` uses the movement's goal
                 given at construction (a callable is evaluated at ``state.t``).
             dgoal_p: Goal velocity [m/s] (moving goal only).
 
         Returns:
             The commanded torque and every term and diagnostic of the tick. Never raises on bad data:
-            a bad state holds the robot and latches a fault.
+            a bad state, a goal callable that fails, or a singular solve in ``ideal`` mode holds the robot
+            and latches a fault.
         """
         if not self._started:
             if state is None:
@@ -192,15 +205,19 @@ class Controller:
             self.reset(state)
         safety = self.safety
         ref = self.dmp.reference
-        if not safety.check_state(state):
+        checked = safety.check_state(state)
+        if checked is None:
             return self._hold(state, ref)
-        assert state is not None
+        state = checked
         kin = self.robot.update(state.q, state.dq)
+        kin.g.setflags(write=False)  # handed out as tau_gravity and kept for a hold: nobody may edit it
         self._g_hold = kin.g
         twist = kin.J @ kin.dq
         e_p = kin.p - ref.y
         de_p = twist[:3] - ref.dy
-        obs, pause = safety.filter_obstacles(obstacles if obstacles is not None else _NO_OBSTACLES, state.t)
+        if obstacles is not None:
+            self._last_obstacles = obstacles
+        obs, pause = safety.filter_obstacles(self._last_obstacles, state.t)
         signal = self.avoidance.evaluate(kin, obs) if self.avoidance is not None else None
         if signal is not None:
             if signal.dropped:
@@ -208,7 +225,11 @@ class Controller:
             dq_obs, v_obs = signal.dq_obs, signal.v_obs
         else:
             dq_obs, v_obs = self._zero, self._zero6
-        tau_task = self.impedance.torque(kin, ref.y, ref.dy, ref.ddy, ref.Q_d, ref.w_d, ref.dw_d)
+        try:
+            tau_task = self.impedance.torque(kin, ref.y, ref.dy, ref.ddy, ref.Q_d, ref.w_d, ref.dw_d)
+        except np.linalg.LinAlgError as exc:  # ideal mode: a singular mass or task-inertia solve
+            safety.latch(f"impedance solve failed at t={state.t}: {exc}")
+            return self._hold(state, ref)
         tau_null = self.nullspace.torque(kin, dq_obs) if self.params.use_nullspace else self._zero
         if self._jl_margin > 0.0:
             lo, hi = self.robot.position_limits
@@ -222,13 +243,17 @@ class Controller:
         tau_cmd = safety.limit(kin.g + tau_task + tau_null)
         e_o = self.impedance.e[3:].copy()
         index = self.index
+        goal_error = ""
         if goal_p is None and callable(self.goals[index]):
-            goal_p, dgoal_p = self.movement_goal(index, state.t)
+            try:
+                goal_p, dgoal_p = self.movement_goal(index, state.t)
+            except Exception as exc:  # a user callable: whatever it raises must not escape the tick
+                goal_error, goal_p, dgoal_p = f"{type(exc).__name__}: {exc}", None, None
         goal = goal_p if goal_p is not None else self.dmp.goal_p
-        if not _finite_vec(goal) or (dgoal_p is not None and not _finite_vec(dgoal_p)):
+        if goal_error or not _finite_vec(goal) or (dgoal_p is not None and not _finite_vec(dgoal_p)):
             safety.flags |= _GOAL_NONFINITE
-            safety.latch(f"non-finite or malformed goal at t={state.t}: {goal}, {dgoal_p}")
-            goal = self.dmp.goal_p
+            safety.latch(f"non-finite or malformed goal at t={state.t}: {goal_error or (goal, dgoal_p)}")
+            goal, goal_p, dgoal_p = self.dmp.goal_p, None, None
         if not pause and not safety.fault:
             try:
                 self.dmp.step(self.dt, e_p, de_p, v_obs, goal_p=goal_p, dgoal_p=dgoal_p)
@@ -254,19 +279,26 @@ class Controller:
             self.dmp.reset(np.array(ref.y), np.array(ref.Q_d), goal_p=self.movement_goal(self.index, t)[0])
 
     def _hold(self, state: RobotState | None, ref: Reference) -> ControlOutput:
-        """No usable state this tick: repeat the last command, or hold (gravity + damping) once faulted."""
+        """No usable state this tick: repeat the last command, or hold (gravity + damping) once faulted.
+
+        While faulted with a sound measured state, gravity is compensated at the current configuration
+        (the robot may sag or be moved by hand); otherwise at the last good one.
+        """
         safety = self.safety
         good = safety.last_good_state
-        if self._g_hold is None:
+        if safety.state_valid and state is not None:
+            self._g_hold = self.robot.update(state.q, state.dq).g
+        elif self._g_hold is None:
             self._g_hold = np.zeros(self.robot.dof)
         if safety.fault or safety.last_tau is None:
-            dq = state.dq if state is not None else (good.dq if good is not None else None)
+            dq = state.dq if state is not None else None
             tau = safety.limit(safety.hold_torque(self._g_hold, dq))
         else:
             tau = safety.limit(safety.last_tau)
-        nan3 = np.full(3, np.nan)
-        t = state.t if state is not None else (good.t if good is not None else float("nan"))
+        t = good.t if good is not None else float("nan")
+        if state is not None and isinstance(state.t, (float, int)):
+            t = float(state.t)
         return ControlOutput(
-            t, tau, self._g_hold, self._zero, self._zero, nan3, nan3, nan3, np.full(4, np.nan), ref, None,
-            int(safety.flags), self.index, -1, self.dmp.goal_p,
+            t, tau, self._g_hold, self._zero, self._zero, self._nan3, self._nan3, self._nan3, self._nan4, ref,
+            None, int(safety.flags), self.index, -1, self.dmp.goal_p,
         )  # fmt: skip

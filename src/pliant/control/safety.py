@@ -94,6 +94,7 @@ class SafetyLayer:
         self.last_tau: FloatArray | None = None
         self.last_good_state: RobotState | None = None
         self.flags: int = _F.NONE
+        self.state_valid = False
 
     def latch(self, reason: str) -> None:
         """Enter the fault state (idempotent; keeps the first reason)."""
@@ -103,31 +104,57 @@ class SafetyLayer:
         self.flags |= _F.FAULT
 
     # -- inputs --------------------------------------------------------------------------------
-    def check_state(self, state: RobotState | None) -> bool:
-        """True when the controller may use ``state`` this cycle. Starts the cycle's flags."""
+    def check_state(self, state: RobotState | None) -> RobotState | None:
+        """The state the controller may use this cycle, or ``None``. Starts the cycle's flags.
+
+        A state whose arrays are not float64 ndarrays (lists, ints) is converted once; anything that cannot
+        be read as two finite (n,) vectors with a finite time stamp is treated as non-finite and latches.
+        ``state_valid`` records whether the state itself was sound (finite and plausible), even when the
+        latch makes the controller hold: the hold then compensates gravity at the current configuration.
+        """
         self.flags = _F.FAULT if self.fault else _F.NONE
+        self.state_valid = False
         if state is None:
             self._miss(_F.PACKET_LOST, "packet lost")
-            return False
-        q, dq = state.q, state.dq
+            return None
+        state = self._as_float_state(state)
         code = 1
-        if q.shape == dq.shape == self._q_lo.shape and math.isfinite(state.t):
-            code = state_check(q, dq, self._q_lo, self._q_hi, self.params.state_position_margin, self._dq_max)
-        if code == 1:
+        if state is not None:
+            q, dq = state.q, state.dq
+            if q.shape == dq.shape == self._q_lo.shape and math.isfinite(state.t):
+                code = state_check(q, dq, self._q_lo, self._q_hi, self.params.state_position_margin, self._dq_max)
+        t = getattr(state, "t", None)
+        if code == 1 or state is None:
             self.flags |= _F.STATE_NONFINITE
-            self.latch(f"non-finite or malformed robot state at t={state.t}")
-            return False
+            self.latch(f"non-finite or malformed robot state at t={t}")
+            return None
         if code == 2:
             self.flags |= _F.STATE_IMPLAUSIBLE
-            self.latch(f"implausible robot state at t={state.t}: q={q}, dq={dq}")
-            return False
+            self.latch(f"implausible robot state at t={state.t}: q={state.q}, dq={state.dq}")
+            return None
+        self.state_valid = True
         if state.t <= self.last_t:
             self._miss(_F.TIMESTAMP_STALE, f"repeated or backward time stamp {state.t} <= {self.last_t}")
-            return False
+            return None
         self.missed = 0
         self.last_t = state.t
         self.last_good_state = state
-        return not self.fault
+        return None if self.fault else state
+
+    @staticmethod
+    def _as_float_state(state: RobotState) -> RobotState | None:
+        """``state`` with float64 ndarray q, dq and a float time, or ``None`` when it cannot be read so."""
+        q, dq, t = state.q, state.dq, state.t
+        if type(q) is np.ndarray and type(dq) is np.ndarray and q.dtype == dq.dtype == np.float64:
+            if isinstance(t, float):
+                return state
+        try:
+            q_arr = np.ascontiguousarray(q, dtype=np.float64)
+            dq_arr = np.ascontiguousarray(dq, dtype=np.float64)
+            t_val = float(t)
+        except (TypeError, ValueError):
+            return None
+        return RobotState(t_val, q_arr, dq_arr, state.tau_ext)
 
     def _miss(self, flag: int, reason: str) -> None:
         self.flags |= flag
@@ -168,10 +195,16 @@ class SafetyLayer:
 
     # -- outputs -------------------------------------------------------------------------------
     def hold_torque(self, g_hold: FloatArray, dq: FloatArray | None) -> FloatArray:
-        """Gravity compensation plus joint damping (the fault reaction) [Nm]."""
-        tau = g_hold.copy()
-        if dq is not None and np.all(np.isfinite(dq)):
-            tau -= self.params.hold_damping * dq
+        """Gravity compensation plus joint damping (the fault reaction) [Nm].
+
+        ``dq`` damps only when it is a plausible (n,) vector (finite, within the implausibility bound);
+        otherwise the last good velocity is used, and with none the hold is gravity compensation alone.
+        """
+        tau = np.array(g_hold, dtype=float)
+        for v in (dq, self.last_good_state.dq if self.last_good_state is not None else None):
+            if isinstance(v, np.ndarray) and v.shape == tau.shape and np.all(np.abs(v) <= self._dq_max):
+                tau -= self.params.hold_damping * v
+                break
         return tau
 
     def limit(self, tau: FloatArray) -> FloatArray:
@@ -188,5 +221,6 @@ class SafetyLayer:
             self.flags |= _F.TORQUE_CLIPPED
         if bits & 2:
             self.flags |= _F.RATE_LIMITED
+        out.setflags(write=False)  # the rate limit's reference: a caller editing tau_cmd must not move it
         self.last_tau = out
         return out

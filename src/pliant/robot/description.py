@@ -29,6 +29,7 @@ DEFAULT_JOINT_DAMPING = 0.5
 
 #: A start configuration well away from singularities with a genuine elbow self-motion (spec Sec. 5.2) [rad].
 Q_START = np.array([0.0, 0.6, 0.0, -1.4, 0.0, 1.0, 0.0])
+Q_START.setflags(write=False)  # a shared module constant: copy it to modify
 
 FLANGE_FRAME = "iiwa_link_ee"
 

@@ -21,19 +21,22 @@ def report(log: RunLog, free: RunLog | None = None) -> dict[str, Any]:
     t = log["t"]
     ts = log["time_scale"] / float(log.meta["tau0"][0])
     force = log["contact_force"][:, 0]
-    lo, hi = checks.get("press_window", [7.8, 10.0])
-    press = (t >= lo) & (t < hi)
-    out["time_scale_ratio_min_while_pressed"] = float(ts[press].min())
     contact = np.flatnonzero(force > 1.0)
+    ts_min: float | None = None
     if contact.size:
-        released = float(t[contact[-1]])
+        # The press: from first contact plus the time e_p needs to build up past c_sig, to the release.
+        first, released = float(t[contact[0]]), float(t[contact[-1]])
+        press = (t >= first + checks.get("contact_settle_s", 0.3)) & (t <= released)
+        ts_min = float(ts[press].min()) if press.any() else None
         after = np.flatnonzero((t > released) & (ts < 1.1))
+        out["contact_start_s"] = first
         out["contact_end_s"] = released
         out["resume_delay_s"] = float(t[after[0]] - released) if after.size else None
+    out["time_scale_ratio_min_while_pressed"] = ts_min
     out["big_sphere_clearance_m"] = obstacle_clearance(log, ["big_sphere"])["big_sphere"]
     hand = out["contact"].get("hand", {})
     out["passed"] = {
-        "dmp_stopped": out["time_scale_ratio_min_while_pressed"] > checks.get("min_time_scale_in_contact", 10.0),
+        "dmp_stopped": ts_min is not None and ts_min > checks.get("min_time_scale_in_contact", 10.0),
         "peak_force": hand.get("peak_N", 0.0) < (hand.get("transient_limit_N") or 0.0),
         "steady_force": hand.get("steady_N", 0.0) < hand.get("quasi_static_limit_N", 0.0),
         "goal": out["final_goal_error_m"] < checks.get("goal_tolerance", 0.01),

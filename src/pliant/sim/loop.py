@@ -60,10 +60,11 @@ def run_closed_loop(
         log.record(out, state.q, state.dq)
         if record is not None:
             record(k, plant, log)
-        if progress and k % 500 == 0:
-            bar.update(500 if k else 1)
+        if progress and (k + 1) % 500 == 0:
+            bar.update(500)
         if stop_when_done and controller.done:
             break
+    bar.update(log.length - bar.n)  # the remainder below 500 (a run stopped when done ends short of total)
     bar.close()
     log.meta["wall_time_s"] = time.perf_counter() - wall
     log.meta["warnings"] = plant.warnings()

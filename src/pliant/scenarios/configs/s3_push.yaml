@@ -25,5 +25,6 @@ obstacles:
                       [0.30, 0.33, 0.54], [0.30, 0.95, 0.84]]}
 checks:
   min_time_scale_in_contact: 10.0   # tau / tau0 while the hand presses (after the first 0.3 s of contact)
+  contact_settle_s: 0.3             # [s] from first contact until e_p has built up past c_sig
   goal_tolerance: 0.01              # [m]
 video: {camera: overview, fps: 30}

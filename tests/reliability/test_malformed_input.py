@@ -1,0 +1,136 @@
+"""Malformed (not merely non-finite) input to the control step: odd types and shapes, failing goal callables,
+missing obstacle messages, and callers that edit the outputs (safety.md A7)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from reliability_fixtures import Q_START, sphere
+
+from pliant.avoidance.params import AvoidanceParams
+from pliant.control.controller import Controller
+from pliant.control.params import ControllerParams, SafetyParams
+from pliant.control.safety import SafetyFlag, SafetyLayer
+from pliant.control.state import RobotState
+from pliant.dmp.params import DMPParams
+from pliant.dmp.virtual import VirtualDMP
+
+DT = 0.001
+#: A sphere near the forearm (0.1 m from C5/C6), time-stamped so that the stale policy can act on it.
+CENTER = np.array([0.5, 0.2, 0.45])
+
+
+def _controller(robot, demo, goals=None, params=None):
+    dmp = VirtualDMP.learn(demo, DMPParams())
+    return Controller(robot, dmp, params=params, avoidance=AvoidanceParams(), dt=DT, goals=goals)
+
+
+def _state(t, q=None, dq=None):
+    return RobotState(t, Q_START.copy() if q is None else q, np.zeros(7) if dq is None else dq)
+
+
+@pytest.fixture
+def ctrl(robot, reach_demo):
+    c = _controller(robot, reach_demo)
+    c.reset(_state(0.0))
+    return c
+
+
+def test_list_valued_state_is_converted_not_crashed(ctrl):
+    """A driver that reports Python lists and an int time stamp gets the same torque as with float arrays."""
+    out_list = ctrl.step(RobotState(1, list(Q_START), [0.0] * 7))
+    ctrl.reset(_state(0.0))
+    out_array = ctrl.step(_state(1.0))
+    assert not out_list.faulted
+    np.testing.assert_allclose(out_list.tau_cmd, out_array.tau_cmd, atol=1e-12)
+
+
+@pytest.mark.parametrize("q", [[0.0] * 6, [[0.0]] * 7, "q", None, [0.0, "a", 0, 0, 0, 0, 0]])
+def test_unreadable_state_latches_with_a_finite_hold(ctrl, q):
+    out = ctrl.step(RobotState(0.001, q, np.zeros(7)))  # type: ignore[arg-type]
+    assert out.faulted and out.flags & SafetyFlag.STATE_NONFINITE
+    assert np.all(np.isfinite(out.tau_cmd))
+    assert "malformed" in ctrl.safety.fault_reason
+
+
+@pytest.mark.parametrize("dq", [np.zeros(6), np.zeros((7, 1)), None, np.full(7, np.nan)])
+def test_hold_torque_ignores_a_malformed_velocity(dq):
+    """A dq of the wrong shape cannot break the hold: it damps with the last good velocity instead."""
+    layer = SafetyLayer(SafetyParams(), np.full(7, 100.0), DT)
+    g = np.arange(7.0)
+    np.testing.assert_allclose(layer.hold_torque(g, dq), g)  # no good state yet: gravity alone
+    layer.check_state(RobotState(0.001, np.zeros(7), np.ones(7)))
+    np.testing.assert_allclose(layer.hold_torque(g, dq), g - layer.params.hold_damping)
+
+
+def test_hold_compensates_gravity_at_the_current_configuration(ctrl, robot):
+    """Faulted but with sound measurements: g(q) of the configuration the robot is in now, not of the fault."""
+    ctrl.step(_state(0.001))
+    ctrl.step(_state(0.002, q=np.full(7, np.nan)))
+    q_now = Q_START + np.array([0.0, 0.3, 0.0, 0.2, 0.0, 0.0, 0.0])
+    for k in range(3, 300):  # long enough for the rate limiter to converge
+        out = ctrl.step(_state(k * DT, q=q_now))
+    assert out.faulted
+    np.testing.assert_allclose(out.tau_cmd, robot.update(q_now, np.zeros(7)).g, atol=1e-6)
+    np.testing.assert_allclose(out.tau_gravity, out.tau_cmd, atol=1e-6)
+
+
+def test_a_missing_obstacle_message_reuses_the_last_one_as_stale(ctrl):
+    """obstacles=None is "no new message": the last observation stays in force, grows, and pauses the DMP."""
+    obs = sphere(CENTER, 0.05, timestamp=0.001)
+    first = ctrl.step(_state(0.001), obs)
+    assert first.avoidance is not None and first.avoidance.m < np.inf
+    out = None
+    for k in range(2, 700):
+        out = ctrl.step(_state(k * DT), None)
+        assert out.avoidance is not None
+        # The sphere is still seen, and inflated by 2 m/s times its age: it appears closer than at first.
+        assert out.avoidance.d_min < first.avoidance.d_min
+    assert out is not None and out.flags & SafetyFlag.OBSTACLES_STALE and out.flags & SafetyFlag.DMP_PAUSED
+    x_paused = ctrl.dmp.reference.x
+    ctrl.step(_state(0.700), None)
+    assert ctrl.dmp.reference.x == x_paused  # past the 0.5 s timeout the phase does not advance
+
+
+def _raise(t):
+    raise RuntimeError("conveyor encoder offline")
+
+
+@pytest.mark.parametrize(
+    "goal", [_raise, lambda t: ([0.5, 0.1], [0, 0, 0]), lambda t: ([0.5, 0.1, 0.4], [[0.0], [1.0]]), lambda t: 3]
+)
+def test_a_failing_goal_callable_latches_instead_of_raising(robot, reach_demo, goal):
+    """A moving-goal callable that raises or returns the wrong shapes: a latched fault, never an exception."""
+    c = _controller(robot, reach_demo)
+    c.reset(_state(0.0))
+    c.goals = [goal]  # the callable goes bad after a good start
+    out = c.step(_state(0.001))
+    assert out.faulted and out.flags & SafetyFlag.GOAL_NONFINITE
+    assert np.all(np.isfinite(out.tau_cmd))
+    assert c.step(_state(0.002)).faulted
+
+
+def test_a_singular_ideal_mode_solve_latches(robot, reach_demo, monkeypatch):
+    c = _controller(robot, reach_demo, params=ControllerParams(mode="ideal"))
+    c.reset(_state(0.0))
+    good = c.step(_state(0.001))
+
+    def singular(*args, **kwargs):
+        raise np.linalg.LinAlgError("Singular matrix")
+
+    monkeypatch.setattr(c.impedance, "torque", singular)
+    out = c.step(_state(0.002))
+    assert out.faulted and "impedance solve failed" in c.safety.fault_reason
+    assert np.all(np.abs(out.tau_cmd - good.tau_cmd) <= 1.0 + 1e-9)  # the rate limit still applies
+
+
+def test_outputs_are_read_only_so_callers_cannot_corrupt_the_next_tick(ctrl):
+    """Arrays the controller keeps (the last command, gravity, shared zeros and NaNs) are handed out read-only."""
+    out = ctrl.step(_state(0.001))
+    for name in ("tau_cmd", "tau_gravity"):
+        with pytest.raises(ValueError):
+            getattr(out, name)[0] = 1e6
+    held = ctrl.step(_state(0.002, q=np.full(7, np.nan)))
+    for name in ("tau_cmd", "tau_gravity", "tau_task", "tau_null", "e_p", "Q"):
+        with pytest.raises(ValueError):
+            getattr(held, name)[0] = 1.0
