@@ -12,7 +12,7 @@ import numpy as np
 
 from pliant.avoidance.kernel import avoidance_kernel
 from pliant.avoidance.params import AvoidanceParams
-from pliant.avoidance.signal import _EMPTY2, _EMPTY3, AvoidanceField
+from pliant.avoidance.signal import AvoidanceField
 from pliant.geometry.obstacles import Obstacles
 from pliant.robot.model import RobotModel
 
@@ -47,32 +47,7 @@ def main() -> None:
         table = field.pair_table(kin, ob)
         active = int(np.sum(table.distance * np.where(np.array(table.kinds) == "plane", 3.8, 1.0) < 0.38))
         ev_med, ev_p99 = _time(lambda ob=ob: field.evaluate(kin, ob))
-        c = kin.capsules
-        args = (
-            c.A,
-            c.B,
-            c.J_A,
-            c.J_B,
-            c.radius,
-            c.weight,
-            kin.J,
-            ob.sphere_centers,
-            ob.sphere_radii,
-            ob.sphere_velocities,
-            ob.plane_points,
-            ob.plane_normals,
-            ob.plane_influence,
-            ob.capsule_A,
-            ob.capsule_B,
-            ob.capsule_radii,
-            field._pairs,
-            field._fp,
-            field._vmax,
-            field._prev,
-            field._out,
-            _EMPTY2,
-            _EMPTY3,
-        )
+        args = field.kernel_args(kin, ob)
         k_med, k_p99 = _time(lambda args=args: avoidance_kernel(*args))
         print(f"{n:>10} | {ev_med:>15.2f} {ev_p99:>8.2f} | {k_med:>13.2f} {k_p99:>8.2f} | {active} (m={sig.m:.3f})")
 

@@ -100,7 +100,7 @@ def test_flip_near_pi_is_rate_limited_by_the_safety_layer(law, kin, robot):
     strict=True,
     raises=AssertionError,
     reason="catalogue #8 asks ||dtau|| < 1 Nm between 179.9 and 180.1 deg errors; the memoryless shortest-path "
-    "error (control/_kernels.py orientation_error) flips e_o, so the raw task torque jumps (needs hysteresis)",
+    "error (geometry/_quat_kernels.py quat_error_into) flips e_o, so the raw task torque jumps (needs hysteresis)",
 )
 def test_raw_torque_continuous_across_180_degrees(law, kin):
     out, _ = _errors_near_pi(law, kin)

@@ -18,7 +18,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from pliant.analysis import iso15066
-from pliant.analysis.metrics import c_sig, channel, scenario_name, static, tau0
+from pliant.analysis.log_access import c_sig, channel, scenario_name, static, tau0
 from pliant.sim.log import RunLog
 
 FigureFn = Callable[[RunLog], "Figure | None"]

@@ -2,6 +2,8 @@
 
 Every metric returns a small frozen dataclass (``.to_dict()`` gives JSON-ready values) or ``None`` when
 the log lacks the data it needs, so :func:`summary` works on any log: free motion, obstacles, contact.
+The log accessors live in :mod:`pliant.analysis.log_access` and the contact forces in
+:mod:`pliant.analysis.contact`; both are re-exported here.
 
 Definitions (the ones that need a choice):
 
@@ -10,141 +12,35 @@ Definitions (the ones that need a choice):
 * **Path deviation** of a path P from a reference polyline R is, per sample of P, the distance to the
   nearest point of R (not a time-aligned difference: time scaling τ/τ0 makes the runs drift in time).
 * **Goal time** is the settling time: the first tick after which ``‖p − g‖ ≤ tol`` holds to the end.
-* **Contact episode**: contiguous ticks with a body's normal force above ``contact_threshold`` (1 N).
-  **Peak** force is the maximum over the run (compared with the region's *transient* limit);
-  **steady** force is the median over each episode after its first ``transient_window`` = 0.5 s (the
-  transient phase of ISO/TS 15066 Fig. A.3), the largest such median over episodes (compared with the
-  *quasi-static* limit); ``None`` when no episode outlasts the window.
+* **Contact**: peak and steady force per body, see :mod:`pliant.analysis.contact`.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import math
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import cKDTree
+from numpy.typing import ArrayLike
 
-from pliant.analysis import iso15066
+# Re-exported (``name as name``) so that ``pliant.analysis.metrics.<name>`` keeps working.
+from pliant.analysis.contact import CONTACT_THRESHOLD as CONTACT_THRESHOLD
+from pliant.analysis.contact import TRANSIENT_WINDOW as TRANSIENT_WINDOW
+from pliant.analysis.contact import ContactForce as ContactForce
+from pliant.analysis.contact import _steady_force as _steady_force
+from pliant.analysis.contact import contact_forces as contact_forces
+from pliant.analysis.log_access import FloatArray as FloatArray
+from pliant.analysis.log_access import _jsonable as _jsonable
+from pliant.analysis.log_access import _Result as _Result
+from pliant.analysis.log_access import c_sig as c_sig
+from pliant.analysis.log_access import channel as channel
+from pliant.analysis.log_access import find_config as find_config
+from pliant.analysis.log_access import path_distance as path_distance
+from pliant.analysis.log_access import scenario_name as scenario_name
+from pliant.analysis.log_access import static as static
+from pliant.analysis.log_access import tau0 as tau0
 from pliant.control.safety import SafetyFlag
-from pliant.errors import ConfigError
 from pliant.sim.log import RunLog
-
-FloatArray = NDArray[np.float64]
-
-#: Force above which a body counts as in contact [N].
-CONTACT_THRESHOLD = 1.0
-#: Length of the transient phase at the start of a contact episode [s] (ISO/TS 15066 Fig. A.3).
-TRANSIENT_WINDOW = 0.5
-
-
-class _Result:
-    """Mixin: JSON-ready dict (numpy scalars/arrays to Python, non-finite floats to None)."""
-
-    def to_dict(self) -> dict[str, Any]:
-        return {f.name: _jsonable(getattr(self, f.name)) for f in dataclasses.fields(self)}  # type: ignore[arg-type]
-
-
-def _jsonable(v: Any) -> Any:
-    if isinstance(v, _Result):
-        return v.to_dict()
-    if isinstance(v, dict):
-        return {str(k): _jsonable(x) for k, x in v.items()}
-    if isinstance(v, list | tuple | np.ndarray):
-        return [_jsonable(x) for x in v]
-    if isinstance(v, np.generic):
-        v = v.item()
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    return v
-
-
-# -- helpers --------------------------------------------------------------------------------------
-def channel(log: RunLog, name: str) -> FloatArray | None:
-    """The channel ``name`` if it was logged and holds at least one finite value, else None."""
-    x = log.channels.get(name)
-    if x is None or x.size == 0 or not np.isfinite(x).any():
-        return None
-    return np.asarray(x, dtype=float)
-
-
-def static(log: RunLog, name: str) -> FloatArray | None:
-    """The static array ``name`` if present and non-empty, else None."""
-    x = log.static.get(name)
-    return None if x is None or np.size(x) == 0 else np.asarray(x, dtype=float)
-
-
-def scenario_name(log: RunLog) -> str:
-    """The scenario name from ``meta`` or ``config`` ("run" when neither has one)."""
-    return str(log.meta.get("scenario") or log.config.get("scenario") or log.config.get("name") or "run")
-
-
-def find_config(cfg: Any, key: str) -> Any:
-    """The first value stored under ``key`` anywhere in a nested config (depth-first), or None."""
-    if isinstance(cfg, dict):
-        if key in cfg:
-            return cfg[key]
-        for v in cfg.values():
-            found = find_config(v, key)
-            if found is not None:
-                return found
-    return None
-
-
-def tau0(log: RunLog) -> float | FloatArray:
-    """Nominal time scaling τ0 [s]: ``meta["tau0"]``, else the config's ``tau0``, else min τ of the run.
-
-    A task of several movements stores one τ0 per DMP; then the result is per tick (T,), picked by the
-    logged ``dmp_index``.
-    """
-    value = log.meta.get("tau0", find_config(log.config, "tau0"))
-    if value is None:
-        ts = channel(log, "time_scale")
-        if ts is None:
-            raise ConfigError("tau0: expected meta['tau0'] or a logged 'time_scale' channel")
-        value = float(np.nanmin(ts))
-    if isinstance(value, list | tuple | np.ndarray):
-        per_dmp = np.asarray(value, dtype=float)
-        if per_dmp.size == 1:
-            return float(per_dmp[0])
-        idx = channel(log, "dmp_index")
-        if idx is None:
-            return float(per_dmp[0])
-        return per_dmp[np.clip(np.nan_to_num(idx).astype(int), 0, per_dmp.size - 1)]
-    return float(value)
-
-
-def c_sig(log: RunLog) -> float:
-    """Sigmoid centre c_sig [m] (eq. 4) from the config, else the Table I default."""
-    from pliant.dmp.params import DMPParams
-
-    value = find_config(log.config, "c_sig")
-    return float(value) if value is not None else DMPParams().c_sig
-
-
-def path_distance(points: FloatArray, path: FloatArray, k: int = 4) -> FloatArray:
-    """Distance of each point (M, 3) to the polyline ``path`` (K, 3) [m].
-
-    Exact point-to-segment distances over the segments adjacent to the ``k`` nearest vertices (k-d tree):
-    never below the true distance, and equal to it unless the closest segment has none of the k nearest
-    vertices as an endpoint.
-    """
-    path = np.asarray(path, dtype=float)
-    pts = np.asarray(points, dtype=float)
-    if len(path) == 1:
-        return np.linalg.norm(pts - path[0], axis=1)
-    k = min(k, len(path))
-    _, idx = cKDTree(path).query(pts, k=k)
-    idx = np.asarray(idx).reshape(len(pts), k)
-    seg = np.concatenate([np.clip(idx - 1, 0, len(path) - 2), np.clip(idx, 0, len(path) - 2)], axis=1)
-    a, b = path[seg], path[seg + 1]  # (M, 2k, 3)
-    ab = b - a
-    t = np.einsum("mkj,mkj->mk", pts[:, None] - a, ab) / np.maximum(np.einsum("mkj,mkj->mk", ab, ab), 1e-300)
-    closest = a + np.clip(t, 0.0, 1.0)[..., None] * ab
-    return np.linalg.norm(pts[:, None] - closest, axis=2).min(axis=1)
 
 
 def _rms(x: FloatArray) -> float:
@@ -269,87 +165,6 @@ def time_scaling(
     r = (ts / tau0(log))[sel]
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
     return TimeScaling(float(r.max()), float(np.median(r)), float(t[sel][np.argmax(r)]), float((r > 2).sum() * dt))
-
-
-@dataclass(frozen=True)
-class ContactForce(_Result):
-    """Contact of one body: peak and steady force [N] vs its ISO/TS 15066 region limits [N] (ratios)."""
-
-    body: str
-    region: str
-    peak: float
-    t_peak: float
-    steady: float | None
-    contact_time: float
-    quasi_static_limit: float
-    transient_limit: float | None
-    peak_ratio: float | None
-    steady_ratio: float | None
-    within_limits: bool
-
-
-def contact_forces(
-    log: RunLog, threshold: float = CONTACT_THRESHOLD, transient_window: float = TRANSIENT_WINDOW
-) -> list[ContactForce] | None:
-    """Per body of ``contact_force`` (T, B): peak, steady (see module doc) and ratios to its region limits.
-
-    ``meta["contact_regions"]`` names each body's region; with no transient limit (skull, face) any
-    contact fails. Raises ConfigError when the regions are missing or do not match B.
-    """
-    f = channel(log, "contact_force")
-    if f is None:
-        return None
-    f = np.nan_to_num(f.reshape(len(f), -1))
-    bodies = list(log.meta.get("contact_bodies") or [f"body{i}" for i in range(f.shape[1])])
-    regions = list(log.meta.get("contact_regions") or [])
-    if len(regions) != f.shape[1] or len(bodies) != f.shape[1]:
-        raise ConfigError(
-            f"contact_force has {f.shape[1]} bodies: expected as many meta 'contact_bodies' and "
-            f"'contact_regions', got {len(bodies)} and {len(regions)}"
-        )
-    t = log["t"]
-    dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
-    out = []
-    for b, (body, region) in enumerate(zip(bodies, regions, strict=True)):
-        qs, tr = iso15066.limits(region)
-        fb = f[:, b]
-        on = fb > threshold
-        steady = _steady_force(fb, on, t, transient_window)
-        k = int(np.argmax(fb))
-        peak = float(fb[k])
-        peak_ratio = peak / tr if tr is not None else None
-        steady_ratio = steady / qs if steady is not None else None
-        ok = (peak_ratio is None and not on.any()) or (peak_ratio is not None and peak_ratio <= 1.0)
-        ok = ok and (steady_ratio is None or steady_ratio <= 1.0)
-        out.append(
-            ContactForce(
-                str(body),
-                iso15066.BodyRegion.parse(region).value,
-                peak,
-                float(t[k]),
-                steady,
-                float(on.sum() * dt),
-                qs,
-                tr,
-                peak_ratio,
-                steady_ratio,
-                bool(ok),
-            )
-        )
-    return out
-
-
-def _steady_force(f: FloatArray, on: NDArray[np.bool_], t: FloatArray, window: float) -> float | None:
-    """Largest per-episode median of ``f`` after the first ``window`` seconds of each contact episode."""
-    edges = np.diff(np.concatenate([[0], on.astype(np.int8), [0]]))
-    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
-    best = None
-    for s, e in zip(starts, ends, strict=True):  # episodes, not ticks: a handful per run
-        late = f[s:e][t[s:e] >= t[s] + window]
-        if len(late):
-            med = float(np.median(late))
-            best = med if best is None else max(best, med)
-    return best
 
 
 @dataclass(frozen=True)

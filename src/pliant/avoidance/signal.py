@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -140,7 +141,11 @@ class AvoidanceField:
         else:
             self._pairs, self._self_rows = _NO_PAIRS, ()
 
-    def _run(self, kin: Kinematics, ob: Obstacles, d_tab: FloatArray, g_tab: FloatArray) -> None:
+    def kernel_args(
+        self, kin: Kinematics, ob: Obstacles, d_tab: FloatArray = _EMPTY2, g_tab: FloatArray = _EMPTY3
+    ) -> tuple[Any, ...]:
+        """The arguments of :func:`avoidance_kernel` for this tick, with the field's buffers sized for them
+        (benchmarks time the bare kernel with these). Non-empty ``d_tab``/``g_tab`` also get the pair table."""
         caps = kin.capsules
         c = caps.A.shape[0]
         if c != self._C:
@@ -151,31 +156,13 @@ class AvoidanceField:
         cols += len(self._self_rows)
         if self._prev.shape[0] != c or self._prev.shape[1] != cols:
             self._prev = np.zeros((c, cols, 3))  # obstacle set changed: forget old normals
-        avoidance_kernel(
-            caps.A,
-            caps.B,
-            caps.J_A,
-            caps.J_B,
-            caps.radius,
-            caps.weight,
-            kin.J,
-            ob.sphere_centers,
-            ob.sphere_radii,
-            ob.sphere_velocities,
-            ob.plane_points,
-            ob.plane_normals,
-            ob.plane_influence,
-            ob.capsule_A,
-            ob.capsule_B,
-            ob.capsule_radii,
-            self._pairs,
-            self._fp,
-            self._vmax,
-            self._prev,
-            self._out,
-            d_tab,
-            g_tab,
-        )
+        return (
+            caps.A, caps.B, caps.J_A, caps.J_B, caps.radius, caps.weight, kin.J,
+            ob.sphere_centers, ob.sphere_radii, ob.sphere_velocities,
+            ob.plane_points, ob.plane_normals, ob.plane_influence,
+            ob.capsule_A, ob.capsule_B, ob.capsule_radii,
+            self._pairs, self._fp, self._vmax, self._prev, self._out, d_tab, g_tab,
+        )  # fmt: skip
 
     def evaluate(self, kin: Kinematics, obstacles: Obstacles) -> AvoidanceSignal:
         """The avoidance signal for this tick (distances, eqs. 11-13, eq. 14, eq. 6).
@@ -189,7 +176,7 @@ class AvoidanceField:
         Returns:
             The signal; its arrays are fresh copies (the field's buffers are reused next tick).
         """
-        self._run(kin, obstacles, _EMPTY2, _EMPTY3)
+        avoidance_kernel(*self.kernel_args(kin, obstacles))
         o, s0 = self._out, self._s0
         dm, dq, v, cm = self._views
         bi, bj = int(o[s0 + S_BEST_I]), int(o[s0 + S_BEST_J])
@@ -218,7 +205,7 @@ class AvoidanceField:
         kinds += ("self",) * len(self._self_rows)
         rows += self._self_rows
         d_tab, g_tab = np.empty((c, len(kinds))), np.empty((c, len(kinds), n))
-        self._run(kin, ob, d_tab, g_tab)
+        avoidance_kernel(*self.kernel_args(kin, ob, d_tab, g_tab))
         return PairTable(d_tab, g_tab, kinds, rows)
 
     def _closest(self, bi: int, bj: int, ob: Obstacles) -> tuple[int, str, int]:

@@ -8,41 +8,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-
-@njit(cache=True)
-def _quat_to_rot(Q, R):
-    w, x, y, z = Q[0], Q[1], Q[2], Q[3]
-    R[0, 0] = 1 - 2 * (y * y + z * z)
-    R[0, 1] = 2 * (x * y - w * z)
-    R[0, 2] = 2 * (x * z + w * y)
-    R[1, 0] = 2 * (x * y + w * z)
-    R[1, 1] = 1 - 2 * (x * x + z * z)
-    R[1, 2] = 2 * (y * z - w * x)
-    R[2, 0] = 2 * (x * z - w * y)
-    R[2, 1] = 2 * (y * z + w * x)
-    R[2, 2] = 1 - 2 * (x * x + y * y)
-
-
-@njit(cache=True)
-def orientation_error(Q, Q_d, out):
-    """e_o = 2 log(Q (x) conj(Q_d)) with the shortest-path sign; Q and -Q give the same e_o."""
-    w1, x1, y1, z1 = Q[0], Q[1], Q[2], Q[3]
-    w2, x2, y2, z2 = Q_d[0], -Q_d[1], -Q_d[2], -Q_d[3]
-    w = w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2
-    x = w1 * x2 + x1 * w2 + y1 * z2 - z1 * y2
-    y = w1 * y2 - x1 * z2 + y1 * w2 + z1 * x2
-    z = w1 * z2 + x1 * y2 - y1 * x2 + z1 * w2
-    if w < 0.0:
-        w, x, y, z = -w, -x, -y, -z
-    s = np.sqrt(x * x + y * y + z * z)
-    if s < 1e-12:
-        # log(Q) -> eps / w to first order
-        k = 2.0 / max(w, 1e-300)
-    else:
-        k = 2.0 * np.arctan2(s, w) / s
-    out[0] = k * x
-    out[1] = k * y
-    out[2] = k * z
+from pliant.geometry._quat_kernels import quat_error_into, quat_to_rotmat_into
 
 
 @njit(cache=True)
@@ -54,10 +20,10 @@ def task_torque(Q, J, dq, dy, Q_d, w_d, p, y, K, D, e, e_v, F, tau):
     n = J.shape[1]
     R = np.empty((3, 3))
     Rd = np.empty((3, 3))
-    _quat_to_rot(Q, R)
-    _quat_to_rot(Q_d, Rd)
+    quat_to_rotmat_into(Q, R)
+    quat_to_rotmat_into(Q_d, Rd)
     eo = np.empty(3)
-    orientation_error(Q, Q_d, eo)
+    quat_error_into(Q, Q_d, eo)  # e_o = 2 log(Q conj(Q_d)), shortest path: Q and -Q give the same e_o
     # omega_R = R R_d^T w_d
     tmp = np.empty(3)
     for r in range(3):

@@ -14,6 +14,9 @@ Script (all phases continuous in position and velocity):
 The body frame has x forward (``heading``), y to the worker's left and z up from the floor. The construction
 samples the whole script and raises :class:`ConfigError` if any sphere centre would exceed ``max_body_speed``
 (1.6 m/s, the ISO 13855 walking speed) or, for the hands, ``max_hand_speed`` (2.0 m/s).
+
+The skeleton geometry (joints, spheres, lengths, lean and arm IK) is in :mod:`pliant.perception.skeleton`,
+the sphere table's interpolation in :mod:`pliant.perception.hermite`.
 """
 
 from __future__ import annotations
@@ -28,79 +31,36 @@ from numpy.typing import ArrayLike, NDArray
 from pliant._validate import as_array
 from pliant.analysis.iso15066 import BodyRegion, effective_mass, stiffness
 from pliant.errors import ConfigError
+from pliant.perception.hermite import HermiteTable
 from pliant.perception.motion import min_jerk
+from pliant.perception.skeleton import (
+    ARM_SWING,
+    ELBOW_POLE,
+    FOREARM,
+    JOINT_INDEX,
+    JOINTS,
+    LEG_SWING,
+    REST_HAND,
+    SHANK,
+    SPHERES,
+    STEP,
+    THIGH,
+    UPPER,
+    UPPER_ARM,
+    WRIST_HAND,
+    arm_ik,
+    lean_points,
+    rot_yaw,
+    solve_lean,
+    standing_template,
+)
+
+__all__ = ["JOINTS", "HumanWorker"]
 
 FloatArray = NDArray[np.float64]
 
-JOINTS = (
-    "pelvis",
-    "abdomen",
-    "chest",
-    "neck",
-    "head",
-    "shoulder_l",
-    "shoulder_r",
-    "elbow_l",
-    "elbow_r",
-    "wrist_l",
-    "wrist_r",
-    "hand_l",
-    "hand_r",
-    "hip_l",
-    "hip_r",
-    "knee_l",
-    "knee_r",
-    "ankle_l",
-    "ankle_r",
-)
-_J = {n: i for i, n in enumerate(JOINTS)}
-
-# (sphere name, ISO region, radius [m] at 1.75 m stature, joint a, joint b): centre = midpoint of a and b.
-_SPHERES = (
-    ("head", BodyRegion.SKULL_FOREHEAD, 0.11, "head", "head"),
-    ("neck", BodyRegion.NECK, 0.065, "neck", "neck"),
-    ("chest", BodyRegion.CHEST, 0.15, "chest", "chest"),
-    ("abdomen", BodyRegion.ABDOMEN, 0.14, "abdomen", "abdomen"),
-    ("pelvis", BodyRegion.PELVIS, 0.15, "pelvis", "pelvis"),
-    ("shoulder_l", BodyRegion.BACK_SHOULDERS, 0.075, "shoulder_l", "shoulder_l"),
-    ("shoulder_r", BodyRegion.BACK_SHOULDERS, 0.075, "shoulder_r", "shoulder_r"),
-    ("upper_arm_l", BodyRegion.UPPER_ARM, 0.065, "shoulder_l", "elbow_l"),
-    ("upper_arm_r", BodyRegion.UPPER_ARM, 0.065, "shoulder_r", "elbow_r"),
-    ("forearm_l", BodyRegion.LOWER_ARM, 0.055, "elbow_l", "wrist_l"),
-    ("forearm_r", BodyRegion.LOWER_ARM, 0.055, "elbow_r", "wrist_r"),
-    ("hand_l", BodyRegion.HAND, 0.06, "hand_l", "hand_l"),
-    ("hand_r", BodyRegion.HAND, 0.06, "hand_r", "hand_r"),
-    ("thigh_l", BodyRegion.THIGH, 0.09, "hip_l", "knee_l"),
-    ("thigh_r", BodyRegion.THIGH, 0.09, "hip_r", "knee_r"),
-    ("knee_l", BodyRegion.THIGH, 0.07, "knee_l", "knee_l"),
-    ("knee_r", BodyRegion.THIGH, 0.07, "knee_r", "knee_r"),
-)
-
-# Anthropometry at 1.75 m stature [m] (rounded segment fractions of a standing adult), body frame.
-_PELVIS = np.array([0.0, 0.0, 0.95])
-_UPPER = {
-    "abdomen": (0.0, 0.0, 1.10),
-    "chest": (0.0, 0.0, 1.28),
-    "neck": (0.0, 0.0, 1.50),
-    "head": (0.0, 0.0, 1.63),
-    "shoulder_l": (0.0, 0.19, 1.43),
-    "shoulder_r": (0.0, -0.19, 1.43),
-}
-_HIP_Y, _HIP_Z = 0.09, 0.90
-_THIGH, _SHANK = 0.44, 0.40
-_UPPER_ARM, _FOREARM, _WRIST_HAND = 0.30, 0.26, 0.08
-_REST_HAND = np.array([0.0, 0.04, -0.60])  # shoulder -> hand at rest (left arm; y mirrored for the right)
-_ELBOW_POLE = np.array([-0.3, 0.6, -1.0])  # elbows point back, out and down (left arm)
-_STEP = 0.70  # nominal step length [m]
-_LEG_SWING, _ARM_SWING = 0.25, 0.20  # gait amplitudes [rad]
-_MAX_LEAN = 0.7  # [rad]
 _H = 1e-6  # central-difference step of the sphere velocities [s] (small: the work onset is only C1)
 _KNOT = 2e-3  # knot spacing of the sphere table [s]
-
-
-def _rot_yaw(psi: float) -> FloatArray:
-    c, s = math.cos(psi), math.sin(psi)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
 @dataclass(frozen=True)
@@ -181,28 +141,22 @@ class HumanWorker:
             psi = float(self.heading)
             if not math.isfinite(psi):
                 raise ConfigError(f"heading: expected a finite yaw [rad], got {self.heading!r}")
-        R = _rot_yaw(psi)
+        R = rot_yaw(psi)
         walk = self.work_position - self.start
         dist = float(np.linalg.norm(walk))
         w_dir = np.array([*(walk / dist), 0.0]) if dist > 1e-9 else np.array([math.cos(psi), math.sin(psi), 0.0])
         t_walk = 1.875 * dist / self.walk_speed  # min-jerk peak speed = 1.875 * mean speed
-        n_steps = max(1, round(dist / (_STEP * k)))
-        # Standing template (body frame).
-        template = np.zeros((len(JOINTS), 3))
-        template[_J["pelvis"]] = _PELVIS * k
-        for n, xyz in _UPPER.items():
-            template[_J[n]] = np.array(xyz) * k
-        for s_, sign in (("l", 1.0), ("r", -1.0)):
-            template[_J["hip_" + s_]] = np.array([0.0, sign * _HIP_Y, _HIP_Z]) * k
+        n_steps = max(1, round(dist / (STEP * k)))
+        template = standing_template(k)
         mirror = np.array([1.0, side, 1.0])
-        rest_hand = np.array([_REST_HAND * mirror * k, _REST_HAND * np.array([1, -side, 1]) * k])  # work, other
-        pole = np.array([_ELBOW_POLE * mirror, _ELBOW_POLE * np.array([1, -side, 1])])
+        rest_hand = np.array([REST_HAND * mirror * k, REST_HAND * np.array([1, -side, 1]) * k])  # work, other
+        pole = np.array([ELBOW_POLE * mirror, ELBOW_POLE * np.array([1, -side, 1])])
         arm_s = "l" if side > 0 else "r"
         other_s = "r" if side > 0 else "l"
-        sh_work = template[_J["shoulder_" + arm_s]]
+        sh_work = template[JOINT_INDEX["shoulder_" + arm_s]]
         target_b = R.T @ (self.reach_target - work3)
-        reach_len = (_UPPER_ARM + _FOREARM + _WRIST_HAND) * k
-        lean = self._solve_lean(target_b, sh_work, template[_J["pelvis"]], reach_len)
+        reach_len = (UPPER_ARM + FOREARM + WRIST_HAND) * k
+        lean = solve_lean(target_b, sh_work, template[JOINT_INDEX["pelvis"]], reach_len)
         rest_world = work3 + R @ (sh_work + rest_hand[0])
         hand_dist = float(np.linalg.norm(self.reach_target - rest_world))
         t_reach = max(1.875 * hand_dist / self.reach_speed, 0.05)
@@ -236,34 +190,10 @@ class HumanWorker:
             "t_work": t_reach0 + t_reach,
             "work_dir_b": work_dir_b,
             "reach_len": reach_len,
-            "radii": np.array([r for _, _, r, _, _ in _SPHERES]) * k,
-            "ia": np.array([_J[a] for *_, a, _ in _SPHERES]),
-            "ib": np.array([_J[b] for *_, b in _SPHERES]),
+            "radii": np.array([r for _, _, r, _, _ in SPHERES]) * k,
+            "ia": np.array([JOINT_INDEX[a] for *_, a, _ in SPHERES]),
+            "ib": np.array([JOINT_INDEX[b] for *_, b in SPHERES]),
         }
-
-    @staticmethod
-    def _solve_lean(target_b: FloatArray, shoulder: FloatArray, pivot: FloatArray, reach_len: float) -> float:
-        """Smallest forward lean [rad] that brings the target within 95 % of the arm's length (bisection)."""
-        limit = 0.95 * reach_len
-
-        def gap(lam: float) -> float:
-            sh = _lean_points(shoulder[None, None, :], pivot, np.array([lam]))[0, 0]
-            return float(np.linalg.norm(target_b - sh)) - limit
-
-        if float(np.linalg.norm(target_b - shoulder)) < 0.2 * reach_len:
-            raise ConfigError(f"reach_target: too close to the shoulder (body frame {target_b})")
-        if gap(0.0) <= 0.0:
-            return 0.0
-        if gap(_MAX_LEAN) > 0.0:
-            raise ConfigError(
-                f"reach_target: out of reach from work_position even leaning {_MAX_LEAN} rad "
-                f"(body frame {np.round(target_b, 3)}); move the work position closer"
-            )
-        lo, hi = 0.0, _MAX_LEAN
-        for _ in range(40):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if gap(mid) > 0.0 else (lo, mid)
-        return hi
 
     def _tabulate(self) -> None:
         p = self._p
@@ -273,12 +203,12 @@ class HumanWorker:
         t0 = p["t_work"] - n_before * _KNOT
         knots = t0 + _KNOT * np.arange(n_before + math.ceil(period / _KNOT) + 2)
         c, v = self.exact_spheres(knots)
-        p["table"] = _HermiteTable(t0, _KNOT, c, v, p["t_work"], period)
+        p["table"] = HermiteTable(t0, _KNOT, c, v, p["t_work"], period)
         p["knot_speeds"] = np.linalg.norm(v, axis=2)
 
     def _check_speeds(self) -> None:
         speed = self._p["knot_speeds"].max(axis=0)
-        for i, (name, region, *_) in enumerate(_SPHERES):
+        for i, (name, region, *_) in enumerate(SPHERES):
             lim = self.max_hand_speed if region is BodyRegion.HAND else self.max_body_speed
             if speed[i] > lim + 1e-9:
                 raise ConfigError(
@@ -302,9 +232,9 @@ class HumanWorker:
         else:
             sw = (t >= self.t_enter).astype(np.float64)
         phi = math.pi * p["n_steps"] * sw
-        th_leg = _LEG_SWING * np.sin(phi)  # left leg forward for th_leg > 0
-        th_arm = _ARM_SWING * np.sin(phi)
-        leg = (_THIGH + _SHANK) * k
+        th_leg = LEG_SWING * np.sin(phi)  # left leg forward for th_leg > 0
+        th_arm = ARM_SWING * np.sin(phi)
+        leg = (THIGH + SHANK) * k
         bob = leg * (1.0 - np.cos(th_leg))  # keeps the stance ankle at its standing height
         sr, _ = min_jerk((t - p["t_reach0"]) / p["t_reach"])
         lean = p["lean"] * sr
@@ -315,18 +245,18 @@ class HumanWorker:
         J = np.empty((T, len(JOINTS), 3))
         drop = np.zeros((T, 3))
         drop[:, 2] = -bob
-        J[:, _J["pelvis"]] = tmpl[_J["pelvis"]] + drop
-        names = list(_UPPER)
-        idx = [_J[n] for n in names]
-        J[:, idx] = _lean_points(np.broadcast_to(tmpl[idx], (T, len(idx), 3)), tmpl[_J["pelvis"]], lean)
+        J[:, JOINT_INDEX["pelvis"]] = tmpl[JOINT_INDEX["pelvis"]] + drop
+        names = list(UPPER)
+        idx = [JOINT_INDEX[n] for n in names]
+        J[:, idx] = lean_points(np.broadcast_to(tmpl[idx], (T, len(idx), 3)), tmpl[JOINT_INDEX["pelvis"]], lean)
         J[:, idx] += drop[:, None, :]
         for s_, sign in (("l", 1.0), ("r", -1.0)):
             th = sign * th_leg
             d = np.sin(th)[:, None] * w_b + np.cos(th)[:, None] * down
-            hip = tmpl[_J["hip_" + s_]] + drop
-            J[:, _J["hip_" + s_]] = hip
-            J[:, _J["knee_" + s_]] = hip + _THIGH * k * d
-            J[:, _J["ankle_" + s_]] = hip + leg * d
+            hip = tmpl[JOINT_INDEX["hip_" + s_]] + drop
+            J[:, JOINT_INDEX["hip_" + s_]] = hip
+            J[:, JOINT_INDEX["knee_" + s_]] = hip + THIGH * k * d
+            J[:, JOINT_INDEX["ankle_" + s_]] = hip + leg * d
         # Arms: the working arm follows its hand path, the other hangs and swings from its shoulder.
         arm_s, other_s = p["arm"]
         for i, s_ in enumerate((arm_s, other_s)):
@@ -336,18 +266,18 @@ class HumanWorker:
             lr = abs(float(rest[2]))
             swung = rest * np.array([1.0, 1.0, 0.0]) + np.sin(th)[:, None] * lr * w_b
             swung[:, 2] = -lr * np.cos(th)
-            sh = J[:, _J["shoulder_" + s_]]
+            sh = J[:, JOINT_INDEX["shoulder_" + s_]]
             if i == 0:
-                sh0 = tmpl[_J["shoulder_" + s_]]
+                sh0 = tmpl[JOINT_INDEX["shoulder_" + s_]]
                 hand = sh0 + drop + swung
                 hand += sr[:, None] * (p["target_b"] - (sh0 + rest))
                 hand += osc[:, None] * p["work_dir_b"]
             else:
                 hand = sh + swung
-            elbow, wrist, hand = _arm_ik(sh, hand, p["pole"][i], k)
-            J[:, _J["elbow_" + s_]] = elbow
-            J[:, _J["wrist_" + s_]] = wrist
-            J[:, _J["hand_" + s_]] = hand
+            elbow, wrist, hand = arm_ik(sh, hand, p["pole"][i], k)
+            J[:, JOINT_INDEX["elbow_" + s_]] = elbow
+            J[:, JOINT_INDEX["wrist_" + s_]] = wrist
+            J[:, JOINT_INDEX["hand_" + s_]] = hand
         # Body frame -> world: yaw, then the pelvis floor position.
         xy = self.start + sw[:, None] * (self.work_position - self.start)
         world = J @ p["R"].T
@@ -386,12 +316,12 @@ class HumanWorker:
     @property
     def names(self) -> tuple[str, ...]:
         """Sphere names, in slot order."""
-        return tuple(s[0] for s in _SPHERES)
+        return tuple(s[0] for s in SPHERES)
 
     @property
     def regions(self) -> tuple[BodyRegion, ...]:
         """ISO/TS 15066 body region of each sphere."""
-        return tuple(s[1] for s in _SPHERES)
+        return tuple(s[1] for s in SPHERES)
 
     @property
     def radii(self) -> FloatArray:
@@ -410,11 +340,11 @@ class HumanWorker:
 
     @property
     def n_spheres(self) -> int:
-        return len(_SPHERES)
+        return len(SPHERES)
 
     def sphere_index(self, name: str) -> int:
         """Slot of the sphere called ``name``."""
-        for i, s in enumerate(_SPHERES):
+        for i, s in enumerate(SPHERES):
             if s[0] == name:
                 return i
         raise ConfigError(f"sphere name: expected one of {', '.join(self.names)}; got {name!r}")
@@ -430,75 +360,3 @@ class HumanWorker:
             "work_start": p["t_work"],
             "lean": p["lean"],
         }
-
-
-def _lean_points(pts: FloatArray, pivot: FloatArray, lean: FloatArray) -> FloatArray:
-    """Rotate body-frame points (T, P, 3) forward about the body y axis through ``pivot`` by ``lean`` (T,)."""
-    c, s = np.cos(lean)[:, None], np.sin(lean)[:, None]
-    rel = pts - pivot
-    out = np.empty_like(rel)
-    out[..., 0] = rel[..., 0] * c + rel[..., 2] * s
-    out[..., 1] = rel[..., 1]
-    out[..., 2] = -rel[..., 0] * s + rel[..., 2] * c
-    return out + pivot
-
-
-def _arm_ik(
-    shoulder: FloatArray, hand: FloatArray, pole: FloatArray, k: float
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Two-link arm: elbow and wrist for a hand target (T, 3); the hand is pulled in if out of reach."""
-    l1, l2 = _UPPER_ARM * k, (_FOREARM + _WRIST_HAND) * k
-    v = hand - shoulder
-    d = np.linalg.norm(v, axis=1)
-    u = v / d[:, None]
-    dc = np.clip(d, 0.2 * (l1 + l2), 0.98 * (l1 + l2))
-    hand = shoulder + u * dc[:, None]
-    a = (l1 * l1 - l2 * l2 + dc * dc) / (2.0 * dc)
-    h = np.sqrt(np.maximum(l1 * l1 - a * a, 0.0))
-    w = pole - (u @ pole)[:, None] * u
-    w /= np.linalg.norm(w, axis=1)[:, None]
-    elbow = shoulder + a[:, None] * u + h[:, None] * w
-    wrist = elbow + (hand - elbow) * (_FOREARM / (_FOREARM + _WRIST_HAND))
-    return elbow, wrist, hand
-
-
-class _HermiteTable:
-    """Cubic Hermite interpolation of (T, S, 3) positions and velocities on uniform knots.
-
-    Times before the first knot clamp to it (the worker is at rest there); times after ``t_wrap`` wrap
-    with ``period`` (the work phase is periodic from ``t_wrap`` on).
-    """
-
-    def __init__(self, t0: float, h: float, pos: FloatArray, vel: FloatArray, t_wrap: float, period: float) -> None:
-        self.t0, self.h, self.t_wrap, self.period = t0, h, t_wrap, period
-        self.pos = np.ascontiguousarray(pos)
-        self.hvel = np.ascontiguousarray(vel * h)
-        self.last = pos.shape[0] - 2
-
-    def _locate(self, t: float) -> tuple[int, float]:
-        if t > self.t_wrap:
-            t = self.t_wrap + math.fmod(t - self.t_wrap, self.period)
-        u = (t - self.t0) / self.h
-        if u <= 0.0:
-            return 0, 0.0
-        i = min(int(u), self.last)
-        return i, min(u - i, 1.0)
-
-    def scalar(self, t: float) -> tuple[FloatArray, FloatArray]:
-        i, s = self._locate(t)
-        s2, s3 = s * s, s * s * s
-        p0, p1, m0, m1 = self.pos[i], self.pos[i + 1], self.hvel[i], self.hvel[i + 1]
-        pos = (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * m0 + (3 * s2 - 2 * s3) * p1 + (s3 - s2) * m1
-        vel = (6 * s2 - 6 * s) * (p0 - p1) + (3 * s2 - 4 * s + 1) * m0 + (3 * s2 - 2 * s) * m1
-        return pos, vel * (1.0 / self.h)
-
-    def array(self, t: FloatArray) -> tuple[FloatArray, FloatArray]:
-        tw = np.where(t > self.t_wrap, self.t_wrap + np.fmod(t - self.t_wrap, self.period), t)
-        u = np.maximum((tw - self.t0) / self.h, 0.0)
-        i = np.minimum(u.astype(np.int64), self.last)
-        s = np.minimum(u - i, 1.0)[:, None, None]
-        s2, s3 = s * s, s * s * s
-        p0, p1, m0, m1 = self.pos[i], self.pos[i + 1], self.hvel[i], self.hvel[i + 1]
-        pos = (2 * s3 - 3 * s2 + 1) * p0 + (s3 - 2 * s2 + s) * m0 + (3 * s2 - 2 * s3) * p1 + (s3 - s2) * m1
-        vel = (6 * s2 - 6 * s) * (p0 - p1) + (3 * s2 - 4 * s + 1) * m0 + (3 * s2 - 2 * s) * m1
-        return pos, vel / self.h
