@@ -56,17 +56,21 @@ def test_q_and_minus_q_give_the_same_torque(robot, random_configs):
         np.testing.assert_allclose(law.torque(flipped, y, dy, ddy, -Q_d, w_d, dw_d), t1, atol=1e-9)
 
 
+def _about_z(kin, deg):
+    """Q_d such that Q conj(Q_d) is a rotation by -deg about world z."""
+    return quat.quat_mul(quat.quat_exp(0.5 * np.radians(deg) * np.array([0, 0, 1.0])), kin.Q)
+
+
 def test_error_across_180_degrees_is_the_mirrored_shortest_rotation(robot):
-    """At 179.9 and 180.1 degrees about z the error has the same magnitude (179.9 degrees, never 2 pi wrapped)
-    and opposite sign, and the torques are mirror images: equal norms, bounded by the stiffness times pi.
-    (The sign flip itself is the known gap without hysteresis: tests/reliability/test_orientation.py.)"""
+    """Without memory (a fresh law per call) 179.9 and 180.1 degrees give errors of the same magnitude
+    (179.9 degrees, never 2 pi wrapped) and opposite sign; the torques are mirror images of equal norm."""
     law = ImpedanceLaw(ControllerParams(), robot.pin_model, robot.flange_frame_id)
     kin = robot.update(np.array([0.0, 0.6, 0.0, -1.4, 0.0, 1.0, 0.0]), np.zeros(7))
     z = np.zeros(3)
     taus, errors = [], []
     for deg in (179.9, 180.1):
-        Q_d = quat.quat_mul(quat.quat_exp(0.5 * np.radians(deg) * np.array([0, 0, 1.0])), kin.Q)
-        taus.append(law.torque(kin, kin.p, z, z, Q_d, z, z))
+        law.reset()
+        taus.append(law.torque(kin, kin.p, z, z, _about_z(kin, deg), z, z))
         errors.append(law.e[3:].copy())
     for e in errors:
         assert np.linalg.norm(e) == pytest.approx(np.radians(179.9), abs=1e-9)
@@ -74,6 +78,35 @@ def test_error_across_180_degrees_is_the_mirrored_shortest_rotation(robot):
     assert np.linalg.norm(taus[0]) == pytest.approx(np.linalg.norm(taus[1]), rel=1e-9)
     k_rot = ControllerParams().stiffness[3]
     assert np.linalg.norm(taus[0]) <= np.linalg.norm(kin.J[3:].T, 2) * k_rot * np.pi
+
+
+def test_hysteresis_keeps_the_branch_across_180_degrees(robot):
+    """Sweeping the desired orientation through a half turn: the error continues past pi (no flip) until it is
+    more than the band beyond, then takes the shortest path again; sweeping back flips at pi - band."""
+    params = ControllerParams()
+    band = params.orientation_hysteresis
+    law = ImpedanceLaw(params, robot.pin_model, robot.flange_frame_id)
+    kin = robot.update(np.array([0.0, 0.6, 0.0, -1.4, 0.0, 1.0, 0.0]), np.zeros(7))
+    z = np.zeros(3)
+    sweep = np.linspace(170.0, 190.0, 201)
+    angles, taus = [], []
+    for deg in np.concatenate([sweep, sweep[::-1]]):
+        taus.append(law.torque(kin, kin.p, z, z, _about_z(kin, deg), z, z).copy())
+        angles.append(-law.e[5])  # the error about z, signed: -(rotation of Q_d relative to Q)
+    angles = np.degrees(np.array(angles))
+    band_deg = np.degrees(band)
+    up, down = angles[:201], angles[201:]
+    # Going up, the signed error follows the angle up to 180 + band, then wraps once to the shortest path.
+    np.testing.assert_allclose(up[sweep <= 180.0 + band_deg - 0.05], sweep[sweep <= 180.0 + band_deg - 0.05], atol=1e-9)
+    assert np.sum(np.abs(np.diff(up)) > 1.0) == 1
+    # Coming back it stays on the short branch down to 180 - band (hysteresis), then wraps back once.
+    back = sweep[::-1]
+    low = back < 180.0 - band_deg - 0.05
+    np.testing.assert_allclose(down[low], back[low], atol=1e-9)
+    assert np.sum(np.abs(np.diff(down)) > 1.0) == 1
+    # Between the steps 0.1 degree apart the torque changes by far less than the 1 Nm the catalogue allows.
+    jumps = np.linalg.norm(np.diff(np.array(taus), axis=0), axis=1)
+    assert np.sort(jumps)[-3] < 1.0  # all but the two wraps (and the turn-around step)
 
 
 def test_ideal_mode_realises_the_reference_acceleration(robot):

@@ -1,7 +1,9 @@
 """§A7 #8: orientation edge cases, at the impedance level and through a DMP goal orientation.
 
 Q and -Q are the same rotation, so the torque must not depend on the sign (|dtau| < 1e-9 Nm). Near a
-180 deg error the shortest-path error vector e_o = 2 log(Q conj(Q_d)) flips sign.
+180 deg error the shortest-path error vector e_o = 2 log(Q conj(Q_d)) flips sign; the impedance law's
+hysteresis (ControllerParams.orientation_hysteresis) keeps the branch it came from, so a sweep through the half
+turn gives a continuous torque, and a memoryless jump (a fresh law) is still rate limited by the safety layer.
 """
 
 from __future__ import annotations
@@ -65,10 +67,14 @@ def test_measured_q_and_minus_q_give_the_same_torque(law, kin, angle_deg):
     assert np.abs(_tau(law, kin, Q_d) - _tau(law, flipped, Q_d)).max() < 1e-9
 
 
-def _errors_near_pi(law, kin):
+def _errors_near_pi(law, kin, memory=False):
+    """Torque and e_o at 179.9 and 180.1 deg; ``memory``: one sweep (hysteresis acts), else a fresh law each."""
     axis = np.array([0.2, 0.9, -0.4])
     out = {}
+    law.reset()
     for deg in (179.9, 180.1):
+        if not memory:
+            law.reset()
         Q_d = quat_mul(_rot(axis, -np.radians(deg)), kin.Q)  # Q conj(Q_d) = rot(axis, +deg)
         tau = _tau(law, kin, Q_d)
         out[deg] = (tau, law.e[3:].copy())
@@ -86,7 +92,7 @@ def test_error_near_pi_takes_the_shortest_path(law, kin):
 
 
 def test_flip_near_pi_is_rate_limited_by_the_safety_layer(law, kin, robot):
-    """The flip of e_o at 180 deg reaches the robot only at the rate limit (1 Nm per 1 ms tick)."""
+    """A memoryless flip of e_o at 180 deg (e.g. a new goal) reaches the robot only at the rate limit."""
     out, _ = _errors_near_pi(law, kin)
     layer = SafetyLayer(SafetyParams(), robot.effort_limit, DT)
     first = layer.limit(kin.g + out[179.9][0])
@@ -96,15 +102,11 @@ def test_flip_near_pi_is_rate_limited_by_the_safety_layer(law, kin, robot):
     assert np.abs(second - first).max() <= RATE_LIMIT * DT + RATE_EPS
 
 
-@pytest.mark.xfail(
-    strict=True,
-    raises=AssertionError,
-    reason="catalogue #8 asks ||dtau|| < 1 Nm between 179.9 and 180.1 deg errors; the memoryless shortest-path "
-    "error (geometry/_quat_kernels.py quat_error_into) flips e_o, so the raw task torque jumps (needs hysteresis)",
-)
 def test_raw_torque_continuous_across_180_degrees(law, kin):
-    out, _ = _errors_near_pi(law, kin)
+    """Catalogue #8: ||dtau|| < 1 Nm between 179.9 and 180.1 deg errors reached by a continuous motion."""
+    out, _ = _errors_near_pi(law, kin, memory=True)
     assert np.linalg.norm(out[180.1][0] - out[179.9][0]) < 1.0
+    assert np.linalg.norm(out[180.1][1]) == pytest.approx(np.radians(180.1), abs=1e-9)  # past pi, same branch
 
 
 # -- through a DMP goal orientation ------------------------------------------------------------------

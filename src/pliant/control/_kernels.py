@@ -12,10 +12,12 @@ from pliant.geometry._quat_kernels import quat_error_into, quat_to_rotmat_into
 
 
 @njit(cache=True)
-def task_torque(Q, J, dq, dy, Q_d, w_d, p, y, K, D, e, e_v, F, tau):
+def task_torque(Q, J, dq, dy, Q_d, w_d, p, y, K, D, band, e, e_v, F, tau):
     """Cartesian impedance wrench F = -K e - D e_v and tau = J^T F (paper eq. 5 without inertia shaping).
 
     e = [p - y; 2 log(Q conj(Q_d))], e_v = [J_v dq - dy; J_w dq - R_e w_d] with R_e = R R_d^T (spec Sec. 5.1).
+    On entry ``e`` holds the previous tick's error: within ``band`` [rad] of a half turn the orientation error
+    stays on the branch it came from (|e_o| up to pi + band) instead of flipping to the other shortest path.
     """
     n = J.shape[1]
     R = np.empty((3, 3))
@@ -24,6 +26,12 @@ def task_torque(Q, J, dq, dy, Q_d, w_d, p, y, K, D, e, e_v, F, tau):
     quat_to_rotmat_into(Q_d, Rd)
     eo = np.empty(3)
     quat_error_into(Q, Q_d, eo)  # e_o = 2 log(Q conj(Q_d)), shortest path: Q and -Q give the same e_o
+    th = np.sqrt(eo[0] * eo[0] + eo[1] * eo[1] + eo[2] * eo[2])
+    if band > 0.0 and th > np.pi - band and eo[0] * e[3] + eo[1] * e[4] + eo[2] * e[5] < 0.0:
+        # The rotation crossed the half turn since the last tick: the same rotation as (th - 2 pi) about the
+        # same axis, which continues the previous error (hysteresis; depends on the rotation, not on Q's sign).
+        f = (th - 2.0 * np.pi) / th
+        eo[0], eo[1], eo[2] = f * eo[0], f * eo[1], f * eo[2]
     # omega_R = R R_d^T w_d
     tmp = np.empty(3)
     for r in range(3):

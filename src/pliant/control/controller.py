@@ -162,6 +162,7 @@ class Controller:
         self.index = 0
         self.dmp.reset(kin.p, kin.Q, goal_p=self.movement_goal(0, state.t)[0])
         self.safety.reset()
+        self.impedance.reset()
         self._g_hold = kin.g
         self._last_obstacles = _NO_OBSTACLES
         self._started = True

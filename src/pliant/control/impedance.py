@@ -19,7 +19,9 @@ class ImpedanceLaw:
     ``pd_gravity`` (default): ``tau = J^T (-K e - D e_v)``; gravity is added by the controller.
     ``ideal``: ``tau = C dq + J^T [Lambda (dv_R - dJ dq) - K e - D e_v]`` with ``Lambda = (J M^-1 J^T)^-1``, the
     exact eq. (5) with M_d = Lambda (spec Sec. 5.1). Errors: ``e = [p - y; 2 log(Q conj(Q_d))]``,
-    ``e_v = [dp - dy; w - R_e w_d]``, ``R_e = R R_d^T``.
+    ``e_v = [dp - dy; w - R_e w_d]``, ``R_e = R R_d^T``. The orientation error takes the shortest path, with
+    ``params.orientation_hysteresis`` [rad] of hysteresis at the half turn (the law remembers the last error;
+    :meth:`reset` clears it).
 
     Args:
         params: Gains and mode.
@@ -34,9 +36,14 @@ class ImpedanceLaw:
         self._pin_model = pin_model
         self._pin_data = pin_model.createData()
         self._fid = flange_frame_id
+        self._band = float(params.orientation_hysteresis)
         self.e = np.zeros(6)
         self.e_v = np.zeros(6)
         self.wrench = np.zeros(6)
+
+    def reset(self) -> None:
+        """Forget the previous orientation error (the hysteresis memory); call at the start of a task."""
+        self.e[:] = 0.0
 
     def torque(
         self,
@@ -50,7 +57,10 @@ class ImpedanceLaw:
     ) -> FloatArray:
         """Task torque [Nm], shape (n,). Leaves e, e_v and the wrench F [N; Nm] in the attributes."""
         tau = np.empty(kin.q.shape[0])
-        task_torque(kin.Q, kin.J, kin.dq, dy, Q_d, w_d, kin.p, y, self._K, self._D, self.e, self.e_v, self.wrench, tau)
+        task_torque(
+            kin.Q, kin.J, kin.dq, dy, Q_d, w_d, kin.p, y, self._K, self._D, self._band, self.e, self.e_v, self.wrench,
+            tau,
+        )  # fmt: skip
         if self.params.mode == "ideal":
             tau += self._inertial_feedforward(kin, ddy, Q_d, w_d, dw_d)
         return tau

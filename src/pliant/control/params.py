@@ -50,6 +50,9 @@ class ControllerParams:
         advance_tolerance: A movement of a task sequence ends when its phase has decayed and the *flange* is
             this close to the movement's (possibly moving) goal [m]. The DMP's own ``done`` looks at y, which
             the e_p coupling deliberately moves ahead of a moving goal to cancel the robot's lag.
+        orientation_hysteresis: Band [rad] around a 180 deg orientation error in which the error keeps the
+            branch it came from instead of flipping to the other shortest rotation (which would step the
+            torque by ~2 K pi through J^T; safety catalogue #8). 0 gives the memoryless shortest path.
     """
 
     stiffness: FloatArray = field(default_factory=lambda: np.array([200.0, 200, 200, 100, 100, 100]))
@@ -64,12 +67,16 @@ class ControllerParams:
     joint_limit_stiffness: float = 200.0
     joint_limit_damping: float = 10.0
     advance_tolerance: float = 0.002
+    orientation_hysteresis: float = 0.1
 
     def __post_init__(self) -> None:
-        for name in ("joint_limit_margin", "joint_limit_stiffness", "joint_limit_damping", "advance_tolerance"):
+        nonnegative = ("joint_limit_margin", "joint_limit_stiffness", "joint_limit_damping", "advance_tolerance")
+        for name in (*nonnegative, "orientation_hysteresis"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
                 raise ConfigError(f"{name}: expected a finite value >= 0, got {value}")
+        if self.orientation_hysteresis >= np.pi / 2:
+            raise ConfigError(f"orientation_hysteresis: expected < pi/2 rad, got {self.orientation_hysteresis}")
         object.__setattr__(self, "stiffness", _vec6(self.stiffness, "stiffness"))
         object.__setattr__(self, "damping", _vec6(self.damping, "damping"))
         if self.mode not in IMPEDANCE_MODES:
@@ -83,8 +90,9 @@ class ControllerParams:
 
     @classmethod
     def paper_literal(cls, **overrides: object) -> ControllerParams:
-        """The paper's Table I values everywhere (D_N = 1, no soft joint limits)."""
-        base = {"nullspace_damping": PAPER_NULLSPACE_DAMPING, "joint_limit_margin": 0.0}
+        """The paper's Table I values everywhere (D_N = 1), and none of our additions (soft joint limits,
+        orientation hysteresis)."""
+        base = {"nullspace_damping": PAPER_NULLSPACE_DAMPING, "joint_limit_margin": 0.0, "orientation_hysteresis": 0.0}
         return cls(**{**base, **overrides})  # type: ignore[arg-type]
 
 
