@@ -148,6 +148,27 @@ def test_real_iiwa_signal(vel_limits: np.ndarray) -> None:
     np.testing.assert_allclose(fd, sig.dm_dq, rtol=1e-5, atol=1e-10)
 
 
+def test_task_speed_bound_scales_only_v_obs(chain: RandomChain, vel_limits: np.ndarray) -> None:
+    """max_task_speed: v_obs = f J q̇_obs with f = min(1, v_max / ||(J q̇_obs)_P||); q̇_obs itself is unchanged."""
+    rng = np.random.default_rng(5)
+    free = AvoidanceField(AvoidanceParams(), vel_limits)
+    capped = AvoidanceField(AvoidanceParams(max_task_speed=0.05), vel_limits)
+    n_scaled = 0
+    for trial in range(20):
+        q = rng.uniform(-2, 2, 7)
+        kin = chain.kin(q)
+        ob = clear_scene(chain, q, 1 + trial % 5, rng)
+        a, b = free.evaluate(kin, ob), capped.evaluate(kin, ob)
+        np.testing.assert_array_equal(b.dq_obs, a.dq_obs)
+        twist = kin.J @ a.dq_obs
+        f = min(1.0, 0.05 / np.linalg.norm(twist[:3])) if np.any(twist[:3]) else 1.0
+        np.testing.assert_allclose(b.v_obs, f * twist, atol=1e-15)
+        assert np.linalg.norm(b.v_obs[:3]) <= 0.05 + 1e-15
+        n_scaled += f < 1.0
+        assert b.saturated == (a.saturated or f < 1.0)
+    assert n_scaled >= 3  # the bound acted in the sample
+
+
 def test_params_validation(vel_limits: np.ndarray) -> None:
     for bad in [
         {"kappa": -1.0},
@@ -160,6 +181,8 @@ def test_params_validation(vel_limits: np.ndarray) -> None:
         {"self_pairs": ((1, 1),)},
         {"self_pairs": ((1, 5), (5, 1))},
         {"lambda_c": float("nan")},
+        {"max_task_speed": 0.0},
+        {"max_task_speed": float("inf")},
     ]:
         with pytest.raises(ConfigError):
             AvoidanceParams(**bad)  # type: ignore[arg-type]

@@ -16,6 +16,7 @@ from reliability_fixtures import (
     torque_series,
 )
 
+from pliant.avoidance.params import AvoidanceParams
 from pliant.control.safety import SafetyFlag
 from pliant.robot.model import RobotModel
 
@@ -124,16 +125,30 @@ def test_teleport_next_to_link6_is_rate_limited_not_passed_through(loop_factory,
     assert sum(bool(o.flags & SafetyFlag.RATE_LIMITED) for o in outs) > 5
 
 
+def _flange_speed_after_teleport(loop_factory, geo, capsule, **kwargs):
+    ctrl, plant = loop_factory(**kwargs)
+    hook, _ = _teleport_hook(geo, capsule, 1.0, 2.0, 0.05, 0.05)
+    outs = run(ctrl, plant, 3.0, hook)
+    p = np.array([o.p for o in outs])
+    v_obs = np.array([np.linalg.norm(o.avoidance.v_obs[:3]) for o in outs])
+    return np.linalg.norm(np.diff(p, axis=0), axis=1).max() / DT, v_obs.max()
+
+
 @pytest.mark.xfail(
     strict=True,
     raises=AssertionError,
     reason="catalogue #18 asks EE speed <= 0.5 m/s after a teleport; measured 0.71 m/s (C5, the jump to "
-    "the other side): q̇_obs is bounded per joint (0.5 x limits) but nothing bounds ||J q̇_obs||",
+    "the other side; 0.66-0.85 m/s over C1-C6): q̇_obs is bounded per joint (0.5 x limits) but nothing bounds "
+    "||J q̇_obs|| by default (see the max_task_speed test below)",
 )
 def test_teleport_keeps_flange_speed_below_half_a_metre_per_second(loop_factory, geo):
-    ctrl, plant = loop_factory()
-    hook, _ = _teleport_hook(geo, LINK6, 1.0, 2.0, 0.05, 0.05)
-    outs = run(ctrl, plant, 3.0, hook)
-    p = np.array([o.p for o in outs])
-    speed = np.linalg.norm(np.diff(p, axis=0), axis=1) / DT
-    assert speed.max() <= 0.5
+    speed, _ = _flange_speed_after_teleport(loop_factory, geo, LINK6)
+    assert speed <= 0.5
+
+
+def test_task_speed_bound_caps_v_obs_and_the_flange_speed(loop_factory, geo):
+    """With max_task_speed = 0.4 m/s: ||v_obs,P|| <= 0.4 m/s and the C5 case of #18 passes (measured 0.46 m/s).
+    Not for C1-C4: there the DMP's own return to its path after the detour reaches 0.61-0.65 m/s."""
+    speed, v_obs = _flange_speed_after_teleport(loop_factory, geo, LINK6, avoidance=AvoidanceParams(max_task_speed=0.4))
+    assert v_obs <= 0.4 + 1e-12
+    assert speed <= 0.5

@@ -31,7 +31,7 @@ _FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 S_M, S_DMIN, S_BEST_I, S_BEST_J, S_PRINTED, S_SAT, S_CONTACT, S_DROPPED, S_NVALID, S_NEFF = range(10)
 N_SCALARS = 10
 #: Layout of the float parameter vector.
-P_RHO, P_DMIN, P_KAPPA, P_LAMBDA, P_INFL, P_BETA, P_LAW, P_SLOTS, P_SOFT = range(9)
+P_RHO, P_DMIN, P_KAPPA, P_LAMBDA, P_INFL, P_BETA, P_LAW, P_SLOTS, P_SOFT, P_VMAX_TASK = range(10)
 
 
 @njit(cache=True)
@@ -252,6 +252,13 @@ def avoidance_kernel(
         for k in range(n):
             vr += J[r, k] * out[o_dq + k]
         out[o_v + r] = vr
+    # Bound the reference speed the DMP gets (the nullspace keeps the full q_dot_obs): scale the twist.
+    vp = math.sqrt(out[o_v] ** 2 + out[o_v + 1] ** 2 + out[o_v + 2] ** 2)
+    if vp > fp[P_VMAX_TASK]:
+        f = fp[P_VMAX_TASK] / vp
+        for r in range(6):
+            out[o_v + r] *= f
+        sat = True
     out[o_s + S_M] = m
     out[o_s + S_DMIN] = best
     out[o_s + S_BEST_I] = bi

@@ -38,6 +38,11 @@ class AvoidanceParams:
             does not jump when obstacles appear (spec Sec. 2.1). 0 means N = number of obstacles present.
         saturation: ``"hard"`` (``min(d, ρ)``, default) or ``"soft"`` (softplus with steepness ``beta``).
         beta: Steepness of the soft saturation [1/m].
+        max_task_speed: Bound on the translational speed the avoidance adds to the DMP reference,
+            ``‖v_obs,P‖`` [m/s]; a faster ``v_obs`` is scaled down as a whole twist (the nullspace share
+            ``q̇_obs`` is not). ``None`` (default) turns it off. 0.4 m/s keeps the flange ≤ 0.5 m/s after an
+            obstacle teleports next to capsules C5/C6, but not C1–C4 (the DMP's own return speed) and it slows
+            the escape from a sphere spawned inside the elbow past 1 s (docs/decisions.md, catalogue #3, #18).
     """
 
     kappa: float = 8.0
@@ -52,12 +57,16 @@ class AvoidanceParams:
     obstacle_slots: int = 0
     saturation: Literal["hard", "soft"] = "hard"
     beta: float = 50.0
+    max_task_speed: float | None = None
 
     def __post_init__(self) -> None:
         for name in ("kappa", "rho", "d_min", "lambda_c", "velocity_fraction", "beta"):
             value = getattr(self, name)
             if not isinstance(value, int | float) or not math.isfinite(value) or value <= 0.0:
                 raise ConfigError(f"AvoidanceParams.{name}: expected a finite number > 0, got {value!r}")
+        v = self.max_task_speed
+        if v is not None and (not isinstance(v, int | float) or not math.isfinite(v) or v <= 0.0):
+            raise ConfigError(f"AvoidanceParams.max_task_speed: expected None or a finite number > 0 [m/s], got {v!r}")
         if self.d_min >= self.rho:
             raise ConfigError(f"AvoidanceParams.d_min: expected d_min < rho = {self.rho}, got {self.d_min}")
         if self.influence is not None and (not math.isfinite(self.influence) or self.influence <= 0.0):

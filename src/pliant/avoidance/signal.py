@@ -41,7 +41,8 @@ class AvoidanceSignal:
         m: Metric of eqs. (11)-(13) on saturated/floored distances [m], in (0, ρ].
         dm_dq: q̇_c = (∂m/∂q)ᵀ [m/rad], shape (n,).
         dq_obs: Avoidance joint velocity of eq. (14), after uniform saturation [rad/s], shape (n,).
-        v_obs: ``J q̇_obs`` (eq. 6), flange twist [m/s; rad/s], shape (6,).
+        v_obs: ``J q̇_obs`` (eq. 6), flange twist [m/s; rad/s], shape (6,), scaled down as a whole when its
+            translational part exceeds ``AvoidanceParams.max_task_speed``.
         d_min: True signed minimum distance over all pairs [m] (not floored or saturated; +inf if none).
         closest: ``(capsule index, kind, obstacle row)`` of that pair; kind is ``"sphere"``, ``"plane"``,
             ``"capsule"`` or ``"self"`` (row = the other robot capsule, 0-based), ``(-1, "none", -1)`` if none.
@@ -50,7 +51,7 @@ class AvoidanceSignal:
         dropped: Obstacle rows skipped as invalid (non-finite values, negative radius, zero normal).
         denominator_min: The printed law's ``1 + ξ ||q̇_c||²`` this tick (negative: L would push inwards).
         contact: Any true distance <= 0.
-        saturated: q̇_obs was scaled down to the velocity bound.
+        saturated: q̇_obs was scaled down to the joint velocity bound, or v_obs to the task speed bound.
     """
 
     m: float
@@ -114,6 +115,7 @@ class AvoidanceField:
                 float(params.law_code),
                 float(params.obstacle_slots),
                 1.0 if params.saturation == "soft" else 0.0,
+                math.inf if params.max_task_speed is None else float(params.max_task_speed),
             ]
         )
         self._n = lim.shape[0]
