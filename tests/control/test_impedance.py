@@ -109,6 +109,16 @@ def test_hysteresis_keeps_the_branch_across_180_degrees(robot):
     assert np.sort(jumps)[-3] < 1.0  # all but the two wraps (and the turn-around step)
 
 
+def test_hysteresis_needs_a_previous_error_near_180_degrees(robot):
+    """A jump from a small error to 177 degrees the other way is a new error, not a crossing: shortest path."""
+    law = ImpedanceLaw(ControllerParams(), robot.pin_model, robot.flange_frame_id)
+    kin = robot.update(np.array([0.0, 0.6, 0.0, -1.4, 0.0, 1.0, 0.0]), np.zeros(7))
+    z = np.zeros(3)
+    law.torque(kin, kin.p, z, z, _about_z(kin, -10.0), z, z)  # previous error +10 deg about z
+    law.torque(kin, kin.p, z, z, _about_z(kin, 177.0), z, z)  # now -177 deg: opposite sign, but not a crossing
+    assert np.linalg.norm(law.e[3:]) == pytest.approx(np.radians(177.0), abs=1e-9)
+
+
 def test_ideal_mode_realises_the_reference_acceleration(robot):
     """With zero error, tau of the ideal mode (no nullspace) makes J ddq + dJ dq = dv_R (eq. 5 with M_d = Lambda)."""
     rng = np.random.default_rng(2)

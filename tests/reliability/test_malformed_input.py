@@ -3,6 +3,8 @@ missing obstacle messages, and callers that edit the outputs (safety.md A7)."""
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 from reliability_fixtures import Q_START, sphere
@@ -13,7 +15,9 @@ from pliant.control.params import ControllerParams, SafetyParams
 from pliant.control.safety import SafetyFlag, SafetyLayer
 from pliant.control.state import RobotState
 from pliant.dmp.params import DMPParams
+from pliant.dmp.synthetic import min_jerk_demo
 from pliant.dmp.virtual import VirtualDMP
+from pliant.errors import ConfigError
 
 DT = 0.001
 #: A sphere near the forearm (0.1 m from C5/C6), time-stamped so that the stale policy can act on it.
@@ -53,14 +57,48 @@ def test_unreadable_state_latches_with_a_finite_hold(ctrl, q):
     assert "malformed" in ctrl.safety.fault_reason
 
 
-@pytest.mark.parametrize("dq", [np.zeros(6), np.zeros((7, 1)), None, np.full(7, np.nan)])
+@pytest.mark.parametrize(
+    "dq", [np.zeros(6), np.zeros((7, 1)), None, np.full(7, np.nan), np.array(["x"] * 7), np.array([None] * 7)]
+)
 def test_hold_torque_ignores_a_malformed_velocity(dq):
-    """A dq of the wrong shape cannot break the hold: it damps with the last good velocity instead."""
+    """A dq of the wrong shape or type cannot break the hold, and an old velocity is not used instead (it would
+    push with a constant bias): gravity compensation alone."""
     layer = SafetyLayer(SafetyParams(), np.full(7, 100.0), DT)
     g = np.arange(7.0)
-    np.testing.assert_allclose(layer.hold_torque(g, dq), g)  # no good state yet: gravity alone
+    np.testing.assert_allclose(layer.hold_torque(g, dq), g)
     layer.check_state(RobotState(0.001, np.zeros(7), np.ones(7)))
-    np.testing.assert_allclose(layer.hold_torque(g, dq), g - layer.params.hold_damping)
+    np.testing.assert_allclose(layer.hold_torque(g, dq), g)
+    np.testing.assert_allclose(layer.hold_torque(g, np.ones(7)), g - layer.params.hold_damping)
+
+
+@pytest.mark.parametrize(
+    "state",
+    [
+        (0.001, Q_START, np.zeros(7)),  # a tuple, not a state
+        RobotState(0.001, [10**400] * 7, np.zeros(7)),  # type: ignore[arg-type]  # overflows float64
+        RobotState(10**400, Q_START.copy(), np.zeros(7)),  # type: ignore[arg-type]
+        RobotState(0.001, Q_START.copy(), np.array(["x"] * 7)),  # type: ignore[arg-type]
+    ],
+    ids=["tuple", "huge-int-q", "huge-int-t", "string-dq"],
+)
+def test_unreadable_states_of_any_type_latch(ctrl, state):
+    ctrl.step(_state(0.0005))
+    out = ctrl.step(state)  # type: ignore[arg-type]
+    assert out.faulted and out.flags & SafetyFlag.STATE_NONFINITE
+    assert np.all(np.isfinite(out.tau_cmd))
+    assert ctrl.step(_state(0.002)).faulted
+
+
+def test_a_duck_typed_driver_state_is_accepted(ctrl):
+    """Any object with t, q, dq readable as numbers works (a driver's own state class)."""
+    out = ctrl.step(SimpleNamespace(t=0.001, q=list(Q_START), dq=[0.0] * 7))  # type: ignore[arg-type]
+    assert not out.faulted
+
+
+@pytest.mark.parametrize("goal", [["a", "b", "c"], [1j, 0, 0], [[0.5], [0.1], [0.4]]])
+def test_a_malformed_goal_argument_latches(ctrl, goal):
+    out = ctrl.step(_state(0.001), goal_p=goal)  # type: ignore[arg-type]
+    assert out.faulted and out.flags & SafetyFlag.GOAL_NONFINITE
 
 
 def test_hold_compensates_gravity_at_the_current_configuration(ctrl, robot):
@@ -73,6 +111,16 @@ def test_hold_compensates_gravity_at_the_current_configuration(ctrl, robot):
     assert out.faulted
     np.testing.assert_allclose(out.tau_cmd, robot.update(q_now, np.zeros(7)).g, atol=1e-6)
     np.testing.assert_allclose(out.tau_gravity, out.tau_cmd, atol=1e-6)
+
+
+def test_reused_obstacles_without_a_time_stamp_age_from_their_arrival(ctrl):
+    """An observation without its own time stamp is aged from the tick it arrived in once it is reused."""
+    first = ctrl.step(_state(0.001), sphere(CENTER, 0.05))
+    out = None
+    for k in range(2, 700):
+        out = ctrl.step(_state(k * DT), None)
+        assert out.avoidance is not None and out.avoidance.d_min < first.avoidance.d_min
+    assert out is not None and out.flags & SafetyFlag.OBSTACLES_STALE and out.flags & SafetyFlag.DMP_PAUSED
 
 
 def test_a_missing_obstacle_message_reuses_the_last_one_as_stale(ctrl):
@@ -122,6 +170,27 @@ def test_a_singular_ideal_mode_solve_latches(robot, reach_demo, monkeypatch):
     out = c.step(_state(0.002))
     assert out.faulted and "impedance solve failed" in c.safety.fault_reason
     assert np.all(np.abs(out.tau_cmd - good.tau_cmd) <= 1.0 + 1e-9)  # the rate limit still applies
+
+
+def test_a_failing_goal_of_the_next_movement_latches(robot):
+    """The second movement's goal callable raises when the task advances to it: a fault, not an exception."""
+    kin = robot.update(Q_START, np.zeros(7))
+    # A 0.1 s, 1 mm movement; the robot state is held fixed, so no e_p coupling (it would chase the lag).
+    short = min_jerk_demo(kin.p, kin.p + np.array([0.001, 0.0, 0.0]), q0=kin.Q, q_goal=kin.Q, duration=0.1)
+    dmps = [VirtualDMP.learn(short, DMPParams(c_e=0.0)) for _ in range(2)]
+    c = Controller(robot, dmps, avoidance=AvoidanceParams(), dt=DT, goals=[None, _raise])
+    c.reset(_state(0.0))
+    outs = [c.step(_state(k * DT)) for k in range(1, 600)]
+    assert outs[-1].faulted and any(o.flags & SafetyFlag.GOAL_NONFINITE for o in outs)
+    assert "starting movement 1" in c.safety.fault_reason
+    assert c.index == 0  # the task did not switch to a movement that could not start
+    assert all(np.all(np.isfinite(o.tau_cmd)) for o in outs)
+
+
+def test_a_failing_goal_at_reset_names_the_goal(robot, reach_demo):
+    c = _controller(robot, reach_demo, goals=[_raise])
+    with pytest.raises(ConfigError, match="goals\\[0\\]"):
+        c.reset(_state(0.0))
 
 
 def test_outputs_are_read_only_so_callers_cannot_corrupt_the_next_tick(ctrl):

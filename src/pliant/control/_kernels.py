@@ -27,7 +27,9 @@ def task_torque(Q, J, dq, dy, Q_d, w_d, p, y, K, D, band, e, e_v, F, tau):
     eo = np.empty(3)
     quat_error_into(Q, Q_d, eo)  # e_o = 2 log(Q conj(Q_d)), shortest path: Q and -Q give the same e_o
     th = np.sqrt(eo[0] * eo[0] + eo[1] * eo[1] + eo[2] * eo[2])
-    if band > 0.0 and th > np.pi - band and eo[0] * e[3] + eo[1] * e[4] + eo[2] * e[5] < 0.0:
+    th_prev = np.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
+    near_half_turn = band > 0.0 and th > np.pi - band and th_prev > np.pi - band
+    if near_half_turn and eo[0] * e[3] + eo[1] * e[4] + eo[2] * e[5] < 0.0:
         # The rotation crossed the half turn since the last tick: the same rotation as (th - 2 pi) about the
         # same axis, which continues the previous error (hysteresis; depends on the rotation, not on Q's sign).
         f = (th - 2.0 * np.pi) / th

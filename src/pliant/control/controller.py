@@ -80,10 +80,13 @@ def _frozen(a: FloatArray) -> FloatArray:
     return a
 
 
-def _finite_vec(v: FloatArray) -> bool:
-    """A finite 3-vector (a goal position or velocity)."""
-    v = np.asarray(v)
-    return v.shape == (3,) and math.isfinite(float(v[0]) + float(v[1]) + float(v[2]))
+def _finite_vec(v: object) -> bool:
+    """A finite real 3-vector (a goal position or velocity); False for anything else, never raises."""
+    try:
+        a = np.asarray(v)
+        return a.shape == (3,) and a.dtype.kind in "fiu" and math.isfinite(float(a[0]) + float(a[1]) + float(a[2]))
+    except (TypeError, ValueError, OverflowError):
+        return False
 
 
 class Controller:
@@ -135,12 +138,15 @@ class Controller:
             safety or SafetyParams(), robot.effort_limit, self.dt, robot.position_limits, robot.velocity_limit
         )
         self.index = 0
-        # Shared constants handed out in every ControlOutput: read-only, so no caller can corrupt the next tick.
-        self._zero = _frozen(np.zeros(robot.dof))
-        self._zero6 = _frozen(np.zeros(6))
+        # Inputs of numba kernels stay writable (a read-only array is a separate, compiled-on-first-use signature);
+        # the constants handed out in ControlOutputs are read-only, so no caller can corrupt a later tick.
+        self._zero = np.zeros(robot.dof)
+        self._zero6 = np.zeros(6)
+        self._zero_out = _frozen(np.zeros(robot.dof))
         self._nan3 = _frozen(np.full(3, np.nan))
         self._nan4 = _frozen(np.full(4, np.nan))
         self._last_obstacles = _NO_OBSTACLES
+        self._obstacles_received: float | None = None
         self._started = False
         self._jl_margin = self.params.joint_limit_margin
         self._tau_jl = np.zeros(robot.dof)
@@ -160,11 +166,16 @@ class Controller:
         """Start the task at the robot's measured pose (y(0) = p(0), e_Q(0) from Q(0)); clear the safety latch."""
         kin = self.robot.update(state.q, state.dq)
         self.index = 0
-        self.dmp.reset(kin.p, kin.Q, goal_p=self.movement_goal(0, state.t)[0])
+        try:
+            goal_p = self.movement_goal(0, state.t)[0]
+        except Exception as exc:  # a user callable: say which goal failed
+            raise ConfigError(f"goals[0]: the moving goal failed at reset (t={state.t}): {exc!r}") from exc
+        self.dmp.reset(kin.p, kin.Q, goal_p=goal_p)
         self.safety.reset()
         self.impedance.reset()
         self._g_hold = kin.g
         self._last_obstacles = _NO_OBSTACLES
+        self._obstacles_received = None
         self._started = True
 
     def movement_goal(self, index: int, t: float) -> tuple[FloatArray | None, FloatArray | None]:
@@ -211,14 +222,13 @@ class Controller:
             return self._hold(state, ref)
         state = checked
         kin = self.robot.update(state.q, state.dq)
-        kin.g.setflags(write=False)  # handed out as tau_gravity and kept for a hold: nobody may edit it
         self._g_hold = kin.g
         twist = kin.J @ kin.dq
         e_p = kin.p - ref.y
         de_p = twist[:3] - ref.dy
         if obstacles is not None:
-            self._last_obstacles = obstacles
-        obs, pause = safety.filter_obstacles(self._last_obstacles, state.t)
+            self._last_obstacles, self._obstacles_received = obstacles, state.t
+        obs, pause = safety.filter_obstacles(self._last_obstacles, state.t, self._obstacles_received)
         signal = self.avoidance.evaluate(kin, obs) if self.avoidance is not None else None
         if signal is not None:
             if signal.dropped:
@@ -231,7 +241,7 @@ class Controller:
         except np.linalg.LinAlgError as exc:  # ideal mode: a singular mass or task-inertia solve
             safety.latch(f"impedance solve failed at t={state.t}: {exc}")
             return self._hold(state, ref)
-        tau_null = self.nullspace.torque(kin, dq_obs) if self.params.use_nullspace else self._zero
+        tau_null = self.nullspace.torque(kin, dq_obs) if self.params.use_nullspace else self._zero_out
         if self._jl_margin > 0.0:
             lo, hi = self.robot.position_limits
             prm = self.params
@@ -261,11 +271,15 @@ class Controller:
             except PliantError as exc:  # never let bad data escape the control step: hold instead
                 safety.latch(f"DMP step rejected its input at t={state.t}: {exc}")
             else:
-                self._advance_task(state.t, kin.p, goal)
+                try:
+                    self._advance_task(state.t, kin.p, goal)
+                except Exception as exc:  # the next movement's goal callable, or a bad goal for its reset
+                    safety.flags |= _GOAL_NONFINITE
+                    safety.latch(f"starting movement {self.index + 1} failed at t={state.t}: {exc!r}")
         flags = safety.flags
         return ControlOutput(
-            state.t, tau_cmd, kin.g, tau_task, tau_null, e_p, e_o, kin.p, kin.Q, ref, signal, flags, index,
-            self.nullspace.column, goal,
+            state.t, tau_cmd, _frozen(kin.g.view()), tau_task, tau_null, e_p, e_o, kin.p, kin.Q, ref, signal, flags,
+            index, self.nullspace.column, goal,
         )  # fmt: skip
 
     def _advance_task(self, t: float, p: FloatArray, goal: FloatArray) -> None:
@@ -275,31 +289,33 @@ class Controller:
         dmp = self.dmp
         at_goal = float(np.linalg.norm(p - goal)) < self.params.advance_tolerance
         if dmp.reference.x < dmp.params.done_phase and at_goal:
-            ref = self.dmp.reference
-            self.index += 1
-            self.dmp.reset(np.array(ref.y), np.array(ref.Q_d), goal_p=self.movement_goal(self.index, t)[0])
+            ref, nxt = dmp.reference, self.index + 1
+            goal_p = self.movement_goal(nxt, t)[0]  # may raise (a user callable): then nothing has changed
+            self.dmps[nxt].reset(np.array(ref.y), np.array(ref.Q_d), goal_p=goal_p)
+            self.index = nxt
 
     def _hold(self, state: RobotState | None, ref: Reference) -> ControlOutput:
         """No usable state this tick: repeat the last command, or hold (gravity + damping) once faulted.
 
         While faulted with a sound measured state, gravity is compensated at the current configuration
-        (the robot may sag or be moved by hand); otherwise at the last good one.
+        (the robot may sag or be moved by hand) and the current velocity is damped; otherwise gravity of the
+        last good configuration alone. Uses the safety layer's converted state, never the raw input.
         """
         safety = self.safety
-        good = safety.last_good_state
-        if safety.state_valid and state is not None:
-            self._g_hold = self.robot.update(state.q, state.dq).g
+        good, checked = safety.last_good_state, safety.checked
+        if safety.state_valid and checked is not None:
+            self._g_hold = self.robot.update(checked.q, checked.dq).g
         elif self._g_hold is None:
             self._g_hold = np.zeros(self.robot.dof)
         if safety.fault or safety.last_tau is None:
-            dq = state.dq if state is not None else None
+            dq = checked.dq if safety.state_valid and checked is not None else None
             tau = safety.limit(safety.hold_torque(self._g_hold, dq))
         else:
             tau = safety.limit(safety.last_tau)
         t = good.t if good is not None else float("nan")
-        if state is not None and isinstance(state.t, (float, int)):
-            t = float(state.t)
+        if checked is not None and math.isfinite(checked.t):
+            t = checked.t
         return ControlOutput(
-            t, tau, self._g_hold, self._zero, self._zero, self._nan3, self._nan3, self._nan3, self._nan4, ref,
-            None, int(safety.flags), self.index, -1, self.dmp.goal_p,
+            t, tau, _frozen(self._g_hold.view()), self._zero_out, self._zero_out, self._nan3, self._nan3, self._nan3,
+            self._nan4, ref, None, int(safety.flags), self.index, -1, self.dmp.goal_p,
         )  # fmt: skip

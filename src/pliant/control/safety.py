@@ -19,6 +19,7 @@ from __future__ import annotations
 import math
 from enum import IntFlag
 from types import SimpleNamespace
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -95,6 +96,7 @@ class SafetyLayer:
         self.last_good_state: RobotState | None = None
         self.flags: int = _F.NONE
         self.state_valid = False
+        self.checked: RobotState | None = None
 
     def latch(self, reason: str) -> None:
         """Enter the fault state (idempotent; keeps the first reason)."""
@@ -111,13 +113,16 @@ class SafetyLayer:
         be read as two finite (n,) vectors with a finite time stamp is treated as non-finite and latches.
         ``state_valid`` records whether the state itself was sound (finite and plausible), even when the
         latch makes the controller hold: the hold then compensates gravity at the current configuration.
+        ``checked`` is the converted state of this cycle (``None`` if lost or unreadable) for the hold.
         """
         self.flags = _F.FAULT if self.fault else _F.NONE
         self.state_valid = False
+        self.checked = None
         if state is None:
             self._miss(_F.PACKET_LOST, "packet lost")
             return None
         state = self._as_float_state(state)
+        self.checked = state
         code = 1
         if state is not None:
             q, dq = state.q, state.dq
@@ -142,19 +147,21 @@ class SafetyLayer:
         return None if self.fault else state
 
     @staticmethod
-    def _as_float_state(state: RobotState) -> RobotState | None:
+    def _as_float_state(state: object) -> RobotState | None:
         """``state`` with float64 ndarray q, dq and a float time, or ``None`` when it cannot be read so."""
-        q, dq, t = state.q, state.dq, state.t
-        if type(q) is np.ndarray and type(dq) is np.ndarray and q.dtype == dq.dtype == np.float64:
-            if isinstance(t, float):
-                return state
-        try:
-            q_arr = np.ascontiguousarray(q, dtype=np.float64)
-            dq_arr = np.ascontiguousarray(dq, dtype=np.float64)
-            t_val = float(t)
-        except (TypeError, ValueError):
+        if type(state) is RobotState:
+            q, dq, t = state.q, state.dq, state.t
+            if type(q) is np.ndarray and type(dq) is np.ndarray and q.dtype == dq.dtype == np.float64:
+                if isinstance(t, float):
+                    return state
+        st: Any = state
+        try:  # anything with q, dq, t that reads as real numbers (a driver's own state type, lists, ints)
+            q_arr = np.ascontiguousarray(st.q, dtype=np.float64)
+            dq_arr = np.ascontiguousarray(st.dq, dtype=np.float64)
+            t_val = float(st.t)
+        except (TypeError, ValueError, OverflowError, AttributeError):
             return None
-        return RobotState(t_val, q_arr, dq_arr, state.tau_ext)
+        return RobotState(t_val, q_arr, dq_arr, getattr(st, "tau_ext", None))
 
     def _miss(self, flag: int, reason: str) -> None:
         self.flags |= flag
@@ -162,11 +169,16 @@ class SafetyLayer:
         if self.missed >= self.params.max_missed_cycles:
             self.latch(f"{self.missed} missed cycles in a row (last: {reason})")
 
-    def filter_obstacles(self, obstacles: Obstacles, t: float) -> tuple[Obstacles, bool]:
-        """Inflate stale obstacles; return (obstacles to use, pause the DMP)."""
-        if obstacles.timestamp is None:
+    def filter_obstacles(self, obstacles: Obstacles, t: float, received: float | None = None) -> tuple[Obstacles, bool]:
+        """Inflate stale obstacles; return (obstacles to use, pause the DMP).
+
+        The age is ``t`` minus the observation's own time stamp, or minus ``received`` (when the controller
+        got it) for an observation without one; with neither it counts as fresh.
+        """
+        stamp = obstacles.timestamp if obstacles.timestamp is not None else received
+        if stamp is None:
             return obstacles, False
-        age = t - obstacles.timestamp
+        age = t - stamp
         if not math.isfinite(age):
             self.flags |= _F.OBSTACLES_STALE | _F.DMP_PAUSED
             return obstacles, True
@@ -197,14 +209,14 @@ class SafetyLayer:
     def hold_torque(self, g_hold: FloatArray, dq: FloatArray | None) -> FloatArray:
         """Gravity compensation plus joint damping (the fault reaction) [Nm].
 
-        ``dq`` damps only when it is a plausible (n,) vector (finite, within the implausibility bound);
-        otherwise the last good velocity is used, and with none the hold is gravity compensation alone.
+        ``dq`` damps only when it is this cycle's plausible (n,) velocity (finite, within the implausibility
+        bound). Without one the hold is gravity compensation alone: an old velocity would not damp, it would
+        push with a constant bias.
         """
         tau = np.array(g_hold, dtype=float)
-        for v in (dq, self.last_good_state.dq if self.last_good_state is not None else None):
-            if isinstance(v, np.ndarray) and v.shape == tau.shape and np.all(np.abs(v) <= self._dq_max):
-                tau -= self.params.hold_damping * v
-                break
+        if isinstance(dq, np.ndarray) and dq.dtype.kind in "fiu" and dq.shape == tau.shape:
+            if np.all(np.abs(dq) <= self._dq_max):
+                tau -= self.params.hold_damping * dq
         return tau
 
     def limit(self, tau: FloatArray) -> FloatArray:
@@ -221,6 +233,7 @@ class SafetyLayer:
             self.flags |= _F.TORQUE_CLIPPED
         if bits & 2:
             self.flags |= _F.RATE_LIMITED
-        out.setflags(write=False)  # the rate limit's reference: a caller editing tau_cmd must not move it
-        self.last_tau = out
-        return out
+        self.last_tau = out  # writable: numba kernels take it, and read-only arrays are a separate (slow) signature
+        view = out.view()
+        view.flags.writeable = False  # the rate limit's reference: a caller editing tau_cmd must not move it
+        return view

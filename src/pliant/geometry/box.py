@@ -7,7 +7,8 @@ below the nearest face, so a penetrating capsule gets minus its deepest axis poi
 
 Degenerate cases give finite, deterministic answers: a segment parallel to a face has a flat minimum (equal
 values shrink the bracket from both sides, so the witness is the middle of the flat stretch); a zero-length
-segment is a point; an axis point exactly at the box centre takes the +x face normal.
+segment is a point; an axis point exactly at the box centre takes the nearest face (the smallest half extent,
+the lower axis on ties), on its + side.
 """
 
 from __future__ import annotations

@@ -21,11 +21,15 @@ def report(log: RunLog, free: RunLog | None = None) -> dict[str, Any]:
     t = log["t"]
     ts = log["time_scale"] / float(log.meta["tau0"][0])
     force = log["contact_force"][:, 0]
-    contact = np.flatnonzero(force > 1.0)
+    on = force > 1.0
     ts_min: float | None = None
-    if contact.size:
-        # The press: from first contact plus the time e_p needs to build up past c_sig, to the release.
-        first, released = float(t[contact[0]]), float(t[contact[-1]])
+    if on.any():
+        # The press is the longest contact episode (a brush or a bounce elsewhere does not count): from its
+        # start plus the time e_p needs to build up past c_sig, to the release.
+        edges = np.flatnonzero(np.diff(np.concatenate([[0], on.astype(np.int8), [0]])))
+        starts, ends = edges[0::2], edges[1::2] - 1
+        longest = int(np.argmax(ends - starts))
+        first, released = float(t[starts[longest]]), float(t[ends[longest]])
         press = (t >= first + checks.get("contact_settle_s", 0.3)) & (t <= released)
         ts_min = float(ts[press].min()) if press.any() else None
         after = np.flatnonzero((t > released) & (ts < 1.1))
