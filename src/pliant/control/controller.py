@@ -37,6 +37,9 @@ _GOAL_NONFINITE = int(SafetyFlag.GOAL_NONFINITE)
 class ControlOutput:
     """Everything one tick produced (the run log is these values over time).
 
+    ``tau_cmd``, ``tau_gravity`` and the shared zero/NaN arrays of a hold are read-only views of arrays the
+    controller keeps; copy them to modify.
+
     Attributes:
         t: Time of the robot state [s].
         tau_cmd: Commanded torque after the safety layer [Nm], shape (n,).
