@@ -96,10 +96,15 @@ def contact_forces(
     return out
 
 
+def contact_episodes(on: NDArray[np.bool_]) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """(start, end) tick indices of each run of True in ``on``; ``end`` is exclusive."""
+    edges = np.diff(np.concatenate([[0], on.astype(np.int8), [0]]))
+    return np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+
+
 def _steady_force(f: FloatArray, on: NDArray[np.bool_], t: FloatArray, window: float) -> float | None:
     """Largest per-episode median of ``f`` after the first ``window`` seconds of each contact episode."""
-    edges = np.diff(np.concatenate([[0], on.astype(np.int8), [0]]))
-    starts, ends = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+    starts, ends = contact_episodes(on)
     best = None
     for s, e in zip(starts, ends, strict=True):  # episodes, not ticks: a handful per run
         late = f[s:e][t[s:e] >= t[s] + window]

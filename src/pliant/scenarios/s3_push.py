@@ -6,6 +6,7 @@ from typing import Any
 
 import numpy as np
 
+from pliant.analysis.contact import CONTACT_THRESHOLD, contact_episodes
 from pliant.scenarios._common import base_report, obstacle_clearance
 from pliant.sim.log import RunLog
 
@@ -21,15 +22,14 @@ def report(log: RunLog, free: RunLog | None = None) -> dict[str, Any]:
     t = log["t"]
     ts = log["time_scale"] / float(log.meta["tau0"][0])
     force = log["contact_force"][:, 0]
-    on = force > 1.0
+    on = force > CONTACT_THRESHOLD
     ts_min: float | None = None
     if on.any():
         # The press is the longest contact episode (a brush or a bounce elsewhere does not count): from its
-        # start plus the time e_p needs to build up past c_sig, to the release.
-        edges = np.flatnonzero(np.diff(np.concatenate([[0], on.astype(np.int8), [0]])))
-        starts, ends = edges[0::2], edges[1::2] - 1
+        # start plus the time e_p needs to build up past c_sig, to the release (its last tick in contact).
+        starts, ends = contact_episodes(on)
         longest = int(np.argmax(ends - starts))
-        first, released = float(t[starts[longest]]), float(t[ends[longest]])
+        first, released = float(t[starts[longest]]), float(t[ends[longest] - 1])
         press = (t >= first + checks.get("contact_settle_s", 0.3)) & (t <= released)
         ts_min = float(ts[press].min()) if press.any() else None
         after = np.flatnonzero((t > released) & (ts < 1.1))
