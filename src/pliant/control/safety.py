@@ -123,15 +123,15 @@ class SafetyLayer:
             return None
         state = self._as_float_state(state)
         self.checked = state
-        code = 1
-        if state is not None:
-            q, dq = state.q, state.dq
-            if q.shape == dq.shape == self._q_lo.shape and math.isfinite(state.t):
-                code = state_check(q, dq, self._q_lo, self._q_hi, self.params.state_position_margin, self._dq_max)
-        t = getattr(state, "t", None)
-        if code == 1 or state is None:
+        if state is None or not (state.q.shape == state.dq.shape == self._q_lo.shape and math.isfinite(state.t)):
+            code = 1
+        else:
+            code = state_check(
+                state.q, state.dq, self._q_lo, self._q_hi, self.params.state_position_margin, self._dq_max
+            )
+        if code == 1 or state is None:  # (state is None implies code 1; repeated for the type checker)
             self.flags |= _F.STATE_NONFINITE
-            self.latch(f"non-finite or malformed robot state at t={t}")
+            self.latch(f"non-finite or malformed robot state at t={state.t if state is not None else None}")
             return None
         if code == 2:
             self.flags |= _F.STATE_IMPLAUSIBLE
