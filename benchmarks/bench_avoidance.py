@@ -9,8 +9,8 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from pliant.avoidance._kernels import avoidance_kernel
 
-from pliant.avoidance.kernel import avoidance_kernel
 from pliant.avoidance.params import AvoidanceParams
 from pliant.avoidance.signal import AvoidanceField
 from pliant.geometry.obstacles import Obstacles

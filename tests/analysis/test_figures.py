@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pliant.analysis import figures as fg
-from pliant.analysis import iso15066
+from pliant.body import iso15066
 from pliant.robot.description import RobotDescription
 from pliant.sim.log import RunLog
 

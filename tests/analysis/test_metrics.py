@@ -8,9 +8,9 @@ import math
 import numpy as np
 import pytest
 
-from pliant.analysis import iso15066
 from pliant.analysis import metrics as mt
-from pliant.control.safety import SafetyFlag
+from pliant.body import iso15066
+from pliant.body.flags import SafetyFlag
 from pliant.errors import ConfigError
 from pliant.robot.description import RobotDescription
 from pliant.sim.log import RunLog

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from pliant.body.flags import SafetyFlag
 from pliant.control.fake_driver import FaultInjectingDriver
-from pliant.control.safety import SafetyFlag
 from pliant.dmp.params import DMPParams
 from pliant.geometry.obstacles import Obstacles
 from pliant.sim.loop import run_closed_loop

@@ -8,9 +8,10 @@ from hypothesis import given
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from pliant.body.flags import SafetyFlag
 from pliant.control.fake_driver import FaultInjectingDriver
 from pliant.control.params import SafetyParams
-from pliant.control.safety import SafetyFlag, SafetyLayer
+from pliant.control.safety import SafetyLayer
 from pliant.control.state import RobotState
 from pliant.errors import ConfigError
 from pliant.geometry.obstacles import Obstacles

@@ -147,7 +147,7 @@ def test_reference_derivatives_match_finite_differences(demo: Demonstration, mod
 
 def _numpy_step(state: dict, dmp: VirtualDMP, dt: float, e_p: np.ndarray, v: np.ndarray) -> None:
     """Independent re-implementation of one tick with the numpy reference functions."""
-    from pliant.dmp.kernels import forcing, kernel_centres, kernel_widths
+    from pliant.dmp.basis import forcing, kernel_centres, kernel_widths
     from pliant.dmp.phase import time_scale
 
     p = dmp.params

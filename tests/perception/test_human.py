@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pliant.analysis import iso15066
-from pliant.analysis.iso15066 import BodyRegion
+from pliant.body import iso15066
+from pliant.body.iso15066 import BodyRegion
 from pliant.errors import ConfigError
 from pliant.perception.human import JOINTS, HumanWorker
 

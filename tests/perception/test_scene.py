@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from pliant.analysis.iso15066 import BodyRegion
+from pliant.body.iso15066 import BodyRegion
 from pliant.errors import ConfigError, PliantError
 from pliant.perception.human import HumanWorker
 from pliant.perception.motion import Conveyor, Sinusoid, Static

@@ -13,8 +13,8 @@ from hypothesis import strategies as st
 from reliability_fixtures import Q_START, RATE_EPS, RATE_LIMIT
 
 from pliant.avoidance.params import AvoidanceParams
+from pliant.body.flags import SafetyFlag
 from pliant.control.controller import Controller
-from pliant.control.safety import SafetyFlag
 from pliant.control.state import RobotState
 from pliant.dmp.params import DMPParams
 from pliant.dmp.virtual import VirtualDMP

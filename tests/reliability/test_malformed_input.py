@@ -10,9 +10,10 @@ import pytest
 from reliability_fixtures import Q_START, sphere
 
 from pliant.avoidance.params import AvoidanceParams
+from pliant.body.flags import SafetyFlag
 from pliant.control.controller import Controller
 from pliant.control.params import ControllerParams, SafetyParams
-from pliant.control.safety import SafetyFlag, SafetyLayer
+from pliant.control.safety import SafetyLayer
 from pliant.control.state import RobotState
 from pliant.dmp.params import DMPParams
 from pliant.dmp.synthetic import min_jerk_demo

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from reliability_fixtures import RATE_EPS, RATE_LIMIT, max_rate_step, run, sphere_clearance
 
-from pliant.control.safety import SafetyFlag
+from pliant.body.flags import SafetyFlag
 from pliant.geometry.obstacles import Obstacles
 from pliant.perception.sensor import Perception, PerceptionModel
 from pliant.robot.model import RobotModel

@@ -17,7 +17,7 @@ from reliability_fixtures import (
 )
 
 from pliant.avoidance.params import AvoidanceParams
-from pliant.control.safety import SafetyFlag
+from pliant.body.flags import SafetyFlag
 from pliant.robot.model import RobotModel
 
 pytestmark = pytest.mark.slow

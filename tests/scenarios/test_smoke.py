@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pliant.control.safety import SafetyFlag
+from pliant.body.flags import SafetyFlag
 from pliant.scenarios import registry
 from pliant.scenarios.runner import run_config
 

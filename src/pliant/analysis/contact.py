@@ -17,8 +17,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from pliant.analysis import iso15066
 from pliant.analysis.log_access import FloatArray, _Result, channel
+from pliant.body import iso15066
 from pliant.errors import ConfigError
 from pliant.sim.log import RunLog
 

@@ -17,8 +17,8 @@ import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
 
-from pliant.analysis import iso15066
 from pliant.analysis.log_access import c_sig, channel, scenario_name, static, tau0
+from pliant.body import iso15066
 from pliant.sim.log import RunLog
 
 FigureFn = Callable[[RunLog], "Figure | None"]

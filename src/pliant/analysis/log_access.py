@@ -12,13 +12,11 @@ import math
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
+from pliant._types import FloatArray
 from pliant.errors import ConfigError
 from pliant.sim.log import RunLog
-
-FloatArray = NDArray[np.float64]
 
 
 class _Result:

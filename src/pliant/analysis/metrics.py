@@ -39,7 +39,7 @@ from pliant.analysis.log_access import path_distance as path_distance
 from pliant.analysis.log_access import scenario_name as scenario_name
 from pliant.analysis.log_access import static as static
 from pliant.analysis.log_access import tau0 as tau0
-from pliant.control.safety import SafetyFlag
+from pliant.body.flags import SafetyFlag
 from pliant.sim.log import RunLog
 
 

@@ -17,13 +17,12 @@ import math
 
 import numpy as np
 from numba import njit
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from pliant._types import FloatArray
 from pliant._validate import as_array
 from pliant.avoidance.params import AvoidanceParams
 from pliant.errors import ConfigError
-
-FloatArray = NDArray[np.float64]
 
 #: Smallest |denominator| the literal law L may use (keeps the output finite at its singularity).
 L_GUARD = 1e-9

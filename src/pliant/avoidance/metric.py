@@ -17,12 +17,11 @@ import math
 
 import numpy as np
 from numba import njit
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from pliant._types import FloatArray
 from pliant._validate import as_array
 from pliant.errors import ConfigError, ShapeError
-
-FloatArray = NDArray[np.float64]
 
 
 def harmonic_metric(

@@ -7,10 +7,11 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from pliant._types import FloatArray
 from pliant._validate import as_array
-from pliant.avoidance.kernel import (
+from pliant.avoidance._kernels import (
     N_SCALARS,
     S_BEST_I,
     S_BEST_J,
@@ -27,7 +28,6 @@ from pliant.errors import ConfigError, ShapeError
 from pliant.geometry.obstacles import Obstacles
 from pliant.robot.kinematics import Kinematics
 
-FloatArray = NDArray[np.float64]
 _EMPTY2 = np.zeros((0, 0))
 _EMPTY3 = np.zeros((0, 0, 0))
 _NO_PAIRS = np.zeros((0, 3), np.int64)

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from pliant.geometry._quat_kernels import quat_error_into, quat_to_rotmat_into
+from pliant.geometry._kernels import quat_error_into, quat_to_rotmat_into
 
 
 @njit(cache=True)

@@ -7,23 +7,23 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from pliant._types import FloatArray
 from pliant.avoidance.params import AvoidanceParams
 from pliant.avoidance.signal import AvoidanceField, AvoidanceSignal
+from pliant.body.flags import SafetyFlag
 from pliant.control._kernels import joint_limit_torque
 from pliant.control.impedance import ImpedanceLaw
 from pliant.control.nullspace import NullspaceDamping
 from pliant.control.params import ControllerParams, SafetyParams
-from pliant.control.safety import SafetyFlag, SafetyLayer
+from pliant.control.safety import SafetyLayer
 from pliant.control.state import RobotState
 from pliant.dmp.reference import Reference
 from pliant.dmp.virtual import VirtualDMP
 from pliant.errors import ConfigError, PliantError
 from pliant.geometry.obstacles import Obstacles
 from pliant.robot.model import RobotModel
-
-FloatArray = NDArray[np.float64]
 
 #: A moving goal: time [s] -> (goal position [m], goal velocity [m/s]).
 MovingGoal = Callable[[float], tuple[FloatArray, FloatArray]]

@@ -6,12 +6,10 @@ from collections.abc import Mapping
 from dataclasses import replace
 
 import numpy as np
-from numpy.typing import NDArray
 
+from pliant._types import FloatArray
 from pliant.control.state import RobotInterface, RobotState
 from pliant.errors import ConfigError
-
-FloatArray = NDArray[np.float64]
 
 FAULTS = ("lost", "repeat", "nan_q", "nan_dq", "inf_q", "nan_t")
 

@@ -4,13 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import NDArray
 
+from pliant._types import FloatArray
 from pliant.control._kernels import task_torque
 from pliant.control.params import ControllerParams
 from pliant.robot.kinematics import Kinematics
-
-FloatArray = NDArray[np.float64]
 
 
 class ImpedanceLaw:

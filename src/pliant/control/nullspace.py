@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
+from pliant._types import FloatArray
 from pliant.control._kernels import nullspace_torque
 from pliant.robot.kinematics import Kinematics
-
-FloatArray = NDArray[np.float64]
 
 
 class NullspaceDamping:

@@ -5,11 +5,9 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import NDArray
 
+from pliant._types import FloatArray
 from pliant.errors import ConfigError
-
-FloatArray = NDArray[np.float64]
 
 IMPEDANCE_MODES = ("pd_gravity", "ideal")
 NULLSPACE_BASES = ("max", "unit")

@@ -17,38 +17,17 @@ Policies:
 from __future__ import annotations
 
 import math
-from enum import IntFlag
 from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from pliant._types import FloatArray
+from pliant.body.flags import SafetyFlag
 from pliant.control._kernels import shape_torque, state_check
 from pliant.control.params import SafetyParams
 from pliant.control.state import RobotState
 from pliant.geometry.obstacles import Obstacles
-
-FloatArray = NDArray[np.float64]
-
-
-class SafetyFlag(IntFlag):
-    """Bit flags reported with every control output."""
-
-    NONE = 0
-    STATE_NONFINITE = 1
-    PACKET_LOST = 2
-    TIMESTAMP_STALE = 4
-    OBSTACLES_DROPPED = 8
-    OBSTACLES_STALE = 16
-    DMP_PAUSED = 32
-    TORQUE_CLIPPED = 64
-    RATE_LIMITED = 128
-    TORQUE_NONFINITE = 256
-    FAULT = 512
-    STATE_IMPLAUSIBLE = 1024
-    GOAL_NONFINITE = 2048
-
 
 #: The flag values as plain ints: IntFlag arithmetic costs ~1 us per operation, several times per tick.
 _F = SimpleNamespace(**{name: int(member) for name, member in SafetyFlag.__members__.items()})

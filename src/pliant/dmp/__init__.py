@@ -8,8 +8,8 @@ Typical use::
     ref = dmp.step(dt, e_p, de_p, v_obs)   # the reference for the next tick
 """
 
+from pliant.dmp.basis import basis, forcing, kernel_centres, kernel_widths, lwr_weights, ridge_weights
 from pliant.dmp.demonstration import Demonstration, differentiate
-from pliant.dmp.kernels import basis, forcing, kernel_centres, kernel_widths, lwr_weights, ridge_weights
 from pliant.dmp.params import DMPParams
 from pliant.dmp.phase import phase, time_scale, time_scale_rate
 from pliant.dmp.reference import Reference

@@ -7,13 +7,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 from scipy.signal import savgol_filter
 
+from pliant._types import FloatArray
 from pliant.errors import DemonstrationError, PliantError
 from pliant.geometry.quaternion import make_continuous
-
-F64 = NDArray[np.float64]
 
 #: Fewest samples a demonstration may have (Savitzky–Golay and the DMP targets need a few).
 MIN_SAMPLES = 5
@@ -49,13 +48,13 @@ class Demonstration:
             quaternions whose norm is off by more than ``quat_tol``.
     """
 
-    t: F64
-    position: F64
-    quaternion: F64
-    velocity: F64 | None = None
-    acceleration: F64 | None = None
-    angular_velocity: F64 | None = None
-    angular_acceleration: F64 | None = None
+    t: FloatArray
+    position: FloatArray
+    quaternion: FloatArray
+    velocity: FloatArray | None = None
+    acceleration: FloatArray | None = None
+    angular_velocity: FloatArray | None = None
+    angular_acceleration: FloatArray | None = None
     quat_tol: float = QUAT_TOL
 
     def __post_init__(self) -> None:
@@ -99,7 +98,7 @@ class Demonstration:
         """``t[-1] − t[0]`` [s]; the default τ0."""
         return float(self.t[-1] - self.t[0])
 
-    def position_derivatives(self, smooth_s: float = 0.02) -> tuple[F64, F64]:
+    def position_derivatives(self, smooth_s: float = 0.02) -> tuple[FloatArray, FloatArray]:
         """``(ẏ, ÿ)`` (K, 3): the recorded ones where given, smoothed differentiation otherwise."""
         dy = self.velocity if self.velocity is not None else differentiate(self.position, self.t, 1, smooth_s)
         if self.acceleration is not None:
@@ -147,10 +146,10 @@ class Demonstration:
         if data.shape[1] != len(cols):
             raise DemonstrationError(f"{path}: header has {len(cols)} columns but rows have {data.shape[1]}")
 
-        def pick(names: tuple[str, ...]) -> F64:
+        def pick(names: tuple[str, ...]) -> FloatArray:
             return data[:, [cols.index(c) for c in names]]
 
-        kw: dict[str, F64] = {
+        kw: dict[str, FloatArray] = {
             "t": pick(("t",))[:, 0],
             "position": pick(_CSV_BASE[1:4]),
             "quaternion": pick(_CSV_BASE[4:]),
@@ -172,7 +171,7 @@ class Demonstration:
         np.savetxt(Path(path), np.hstack(blocks), delimiter=",", header=",".join(names), comments="", fmt="%.17g")
 
 
-def differentiate(values: ArrayLike, t: ArrayLike, order: int = 1, smooth_s: float = 0.02) -> F64:
+def differentiate(values: ArrayLike, t: ArrayLike, order: int = 1, smooth_s: float = 0.02) -> FloatArray:
     """Smoothed derivative of ``values`` (K, D) over ``t`` (K,).
 
     Uniform sampling: Savitzky–Golay (polynomial order 4, window ≈ ``smooth_s`` seconds, at least 7
@@ -196,7 +195,7 @@ def differentiate(values: ArrayLike, t: ArrayLike, order: int = 1, smooth_s: flo
     return out
 
 
-def _arr(value: object, name: str, ndim: int, shape: tuple[int, ...] | None = None) -> F64:
+def _arr(value: object, name: str, ndim: int, shape: tuple[int, ...] | None = None) -> FloatArray:
     if value is None:
         raise DemonstrationError(f"{name}: expected an array, got None")
     try:

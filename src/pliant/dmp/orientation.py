@@ -3,15 +3,15 @@
     τ ż_Q = −α_z (β_z e_Q + z_Q) + S_Q F_Q(x),     τ ė_Q = z_Q − k_v v_obs,Q   (or ``− k_v J_r⁻¹ v_obs,Q``)
     e_Q = 2 log(Q_g ⊗ Q̄),   Q_d = exp(−½ e_Q) ⊗ Q_g,   ω_d = −J_r(e_Q) ė_Q,   ω̇_d = −J_r ë_Q − J̇_r ė_Q
 
-Numpy reference functions; the per-tick code is the numba kernel in :mod:`pliant.dmp._kernel`.
+Numpy reference functions; the per-tick code is the numba kernel in :mod:`pliant.dmp._kernels`.
 """
 
 from __future__ import annotations
 
 import numpy as np
 from numba import njit
-from numpy.typing import NDArray
 
+from pliant._types import FloatArray
 from pliant.geometry.quaternion import (
     jr_dot_nb,
     jr_inv_nb,
@@ -22,15 +22,15 @@ from pliant.geometry.quaternion import (
     quat_mul,
 )
 
-F64 = NDArray[np.float64]
 
-
-def orientation_errors(quats: F64, q_goal: F64) -> F64:
+def orientation_errors(quats: FloatArray, q_goal: FloatArray) -> FloatArray:
     """``e_k = 2 log(Q_g ⊗ Q̄_k)`` (K, 3) [rad] for a (sign-continuous) sequence ``quats`` (K, 4)."""
     return quat_error(q_goal, quats)
 
 
-def error_rates_from_omega(e: F64, omega: F64, domega: F64 | None) -> tuple[F64, F64 | None]:
+def error_rates_from_omega(
+    e: FloatArray, omega: FloatArray, domega: FloatArray | None
+) -> tuple[FloatArray, FloatArray | None]:
     """``ė = −J_r⁻¹(e) ω`` and, if ``ω̇`` is given, ``ë = −J_r⁻¹ (ω̇ + J̇_r ė)`` (K, 3)."""
     e = np.ascontiguousarray(e, dtype=np.float64)
     w = np.ascontiguousarray(omega, dtype=np.float64)
@@ -40,7 +40,7 @@ def error_rates_from_omega(e: F64, omega: F64, domega: F64 | None) -> tuple[F64,
 
 
 @njit(cache=True)
-def _error_rates_nb(e: F64, omega: F64, domega: F64) -> tuple[F64, F64]:
+def _error_rates_nb(e: FloatArray, omega: FloatArray, domega: FloatArray) -> tuple[FloatArray, FloatArray]:
     de = np.empty_like(e)
     dde = np.empty_like(e)
     for k in range(e.shape[0]):
@@ -52,23 +52,25 @@ def _error_rates_nb(e: F64, omega: F64, domega: F64) -> tuple[F64, F64]:
     return de, dde
 
 
-def orientation_target(e: F64, de: F64, dde: F64, tau_d: float, alpha_z: float, beta_z: float) -> F64:
+def orientation_target(
+    e: FloatArray, de: FloatArray, dde: FloatArray, tau_d: float, alpha_z: float, beta_z: float
+) -> FloatArray:
     """LWR target ``F_Q,d = τ_d² ë + α_z (β_z e + τ_d ė)`` (spec §4.4); (K, 3)."""
     return tau_d**2 * dde + alpha_z * (beta_z * e + tau_d * de)
 
 
 def orientation_derivatives(
-    e_q: F64,
-    z_q: F64,
-    f_q: F64,
-    scale: F64,
-    v_obs_q: F64,
+    e_q: FloatArray,
+    z_q: FloatArray,
+    f_q: FloatArray,
+    scale: FloatArray,
+    v_obs_q: FloatArray,
     tau: float,
     alpha_z: float,
     beta_z: float,
     k_v: float,
     exact: bool = False,
-) -> tuple[F64, F64]:
+) -> tuple[FloatArray, FloatArray]:
     """``(ż_Q, ė_Q)`` of eq. 2; ``exact`` maps the obstacle term through ``J_r(e_Q)⁻¹`` (spec §4.4)."""
     dz = (-alpha_z * (beta_z * e_q + z_q) + scale @ f_q) / tau
     v = jr_inv_nb(np.ascontiguousarray(e_q)) @ v_obs_q if exact else v_obs_q
@@ -76,7 +78,9 @@ def orientation_derivatives(
     return dz, de
 
 
-def orientation_outputs(e_q: F64, de_q: F64, dde_q: F64, q_goal: F64) -> tuple[F64, F64, F64]:
+def orientation_outputs(
+    e_q: FloatArray, de_q: FloatArray, dde_q: FloatArray, q_goal: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """``Q_d = exp(−½ e_Q) ⊗ Q_g``, ``ω_d = −J_r ė_Q``, ``ω̇_d = −J_r ë_Q − J̇_r ė_Q`` for one sample."""
     e = np.ascontiguousarray(e_q, dtype=np.float64)
     de = np.ascontiguousarray(de_q, dtype=np.float64)
@@ -87,6 +91,6 @@ def orientation_outputs(e_q: F64, de_q: F64, dde_q: F64, q_goal: F64) -> tuple[F
     return q_d, w_d, dw_d
 
 
-def goal_error(q_goal: F64, q: F64) -> F64:
+def goal_error(q_goal: FloatArray, q: FloatArray) -> FloatArray:
     """``e_Q = 2 log(Q_g ⊗ Q̄)`` for single quaternions (3,) [rad]."""
     return quat_error(q_goal, q)

@@ -9,36 +9,35 @@ and with a moving goal ``g(t)`` it is eq. 15 with ``z_15 = −z`` and ``F_15 = �
 ``ẏ = ġ − ė`` and ``ÿ = g̈ − ë``. The paper prints ``c_e = 1`` and ``k_v = 1``; see :class:`DMPParams`.
 
 These numpy functions are the readable reference; the per-tick code is the numba kernel in
-:mod:`pliant.dmp._kernel`, which the tests compare against them.
+:mod:`pliant.dmp._kernels`, which the tests compare against them.
 """
 
 from __future__ import annotations
 
-import numpy as np
-from numpy.typing import NDArray
-
-F64 = NDArray[np.float64]
+from pliant._types import FloatArray
 
 
-def position_target(y: F64, dy: F64, ddy: F64, tau_d: float, alpha_z: float, beta_z: float) -> F64:
+def position_target(
+    y: FloatArray, dy: FloatArray, ddy: FloatArray, tau_d: float, alpha_z: float, beta_z: float
+) -> FloatArray:
     """LWR target ``F_d = τ_d² ÿ − α_z (β_z (g_d − y) − τ_d ẏ)`` with ``g_d = y[-1]`` (spec §4.2); (K, 3)."""
     g_d = y[-1]
     return tau_d**2 * ddy - alpha_z * (beta_z * (g_d - y) - tau_d * dy)
 
 
 def position_derivatives(
-    e: F64,
-    z: F64,
-    f_p: F64,
-    scale: F64,
-    e_p: F64,
-    v_obs_p: F64,
+    e: FloatArray,
+    z: FloatArray,
+    f_p: FloatArray,
+    scale: FloatArray,
+    e_p: FloatArray,
+    v_obs_p: FloatArray,
     tau: float,
     alpha_z: float,
     beta_z: float,
     c_e: float,
     k_v: float,
-) -> tuple[F64, F64]:
+) -> tuple[FloatArray, FloatArray]:
     """``(ż, ė)`` of eq. 1 in goal-error coordinates ``e = g − y``.
 
     Args:

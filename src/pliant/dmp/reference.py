@@ -4,10 +4,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numpy as np
-from numpy.typing import NDArray
-
-F64 = NDArray[np.float64]
+from pliant._types import FloatArray
 
 
 @dataclass(frozen=True, slots=True)
@@ -28,11 +25,11 @@ class Reference:
         x: Phase (eq. 3) [-].
     """
 
-    y: F64
-    dy: F64
-    ddy: F64
-    Q_d: F64
-    w_d: F64
-    dw_d: F64
+    y: FloatArray
+    dy: FloatArray
+    ddy: FloatArray
+    Q_d: FloatArray
+    w_d: FloatArray
+    dw_d: FloatArray
     time_scale: float
     x: float

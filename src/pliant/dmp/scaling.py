@@ -15,13 +15,12 @@ import warnings
 
 import numpy as np
 from numba import njit
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from pliant._types import FloatArray
 from pliant._validate import as_array
 from pliant.dmp.params import SCALING_KINDS
 from pliant.errors import ConfigError
-
-F64 = NDArray[np.float64]
 
 SCALE_NONE, SCALE_DIAG, SCALE_ROT_WB, SCALE_ROT_MIN = 0, 1, 2, 3
 SCALING_CODES = {"none": SCALE_NONE, "diag": SCALE_DIAG, "rot-wb": SCALE_ROT_WB, "rot-min": SCALE_ROT_MIN}
@@ -36,7 +35,7 @@ _SPAN_EPS = 1e-6
 
 
 @njit(cache=True)
-def _rodrigues(k: F64, th: float, out: F64) -> None:
+def _rodrigues(k: FloatArray, th: float, out: FloatArray) -> None:
     s, c = math.sin(th), 1.0 - math.cos(th)
     kx, ky, kz = k[0], k[1], k[2]
     out[0, 0] = 1.0 - c * (ky * ky + kz * kz)
@@ -51,7 +50,7 @@ def _rodrigues(k: F64, th: float, out: F64) -> None:
 
 
 @njit(cache=True)
-def _perp_unit(v: F64, pref: F64) -> F64:
+def _perp_unit(v: FloatArray, pref: FloatArray) -> FloatArray:
     """Unit vector ⊥ v, as close to ``pref`` as possible; any ⊥ vector if ``pref ∥ v``."""
     k = pref - (pref @ v) * v
     nk = math.sqrt(k @ k)
@@ -68,7 +67,7 @@ def _perp_unit(v: F64, pref: F64) -> F64:
 
 
 @njit(cache=True)
-def rotation_between_nb(n_d: F64, n: F64, method: int, n_wb: F64, out: F64) -> int:
+def rotation_between_nb(n_d: FloatArray, n: FloatArray, method: int, n_wb: FloatArray, out: FloatArray) -> int:
     """Rotation ``R`` with ``R n_d = n`` for unit vectors (``method`` 2 = rot-wb, 3 = rot-min) into ``out``."""
     dot = n_d[0] * n[0] + n_d[1] * n[1] + n_d[2] * n[2]
     cr = np.cross(n_d, n)
@@ -101,7 +100,9 @@ def rotation_between_nb(n_d: F64, n: F64, method: int, n_wb: F64, out: F64) -> i
 
 
 @njit(cache=True)
-def scaling_matrix_nb(y0_d: F64, g_d: F64, y0: F64, g: F64, kind: int, n_wb: F64, out: F64) -> int:
+def scaling_matrix_nb(
+    y0_d: FloatArray, g_d: FloatArray, y0: FloatArray, g: FloatArray, kind: int, n_wb: FloatArray, out: FloatArray
+) -> int:
     """Spatial scaling matrix ``S`` (3×3) into ``out``; returns the status bits (0 = regular)."""
     out[:, :] = np.eye(3)
     if kind == SCALE_NONE:
@@ -130,7 +131,7 @@ def scaling_matrix_nb(y0_d: F64, g_d: F64, y0: F64, g: F64, kind: int, n_wb: F64
     return status
 
 
-def rotation_between(n_d: ArrayLike, n: ArrayLike, method: str = "rot-wb", n_wb: ArrayLike = (0, 0, 1)) -> F64:
+def rotation_between(n_d: ArrayLike, n: ArrayLike, method: str = "rot-wb", n_wb: ArrayLike = (0, 0, 1)) -> FloatArray:
     """Rotation matrix ``R`` with ``R n_d = n`` (inputs are normalised), ``rot-wb`` or ``rot-min``."""
     if method not in ("rot-wb", "rot-min"):
         raise ConfigError(f"method: expected 'rot-wb' or 'rot-min', got {method!r}")
@@ -155,7 +156,7 @@ def spatial_scaling(
     *,
     warn: bool = True,
     what: str = "position",
-) -> F64:
+) -> FloatArray:
     """Scaling matrix ``S(g − y0)`` of eq. 1 (3×3); degenerate spans give ``S = I`` with a warning.
 
     Args:

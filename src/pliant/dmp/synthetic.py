@@ -8,17 +8,16 @@ with ``r = log(Q̄0 ⊗ Q_g)``.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from pliant._types import FloatArray
 from pliant._validate import as_array
 from pliant.dmp.demonstration import Demonstration
 from pliant.errors import ConfigError
 from pliant.geometry.quaternion import quat_conj, quat_exp, quat_log, quat_mul, quat_normalize, quat_to_rotmat
 
-F64 = NDArray[np.float64]
 
-
-def min_jerk(u: F64) -> tuple[F64, F64, F64]:
+def min_jerk(u: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Minimum-jerk profile ``s(u) = 10u³ − 15u⁴ + 6u⁵`` and its first two derivatives in u."""
     return (
         u**3 * (10 - 15 * u + 6 * u**2),
@@ -27,7 +26,7 @@ def min_jerk(u: F64) -> tuple[F64, F64, F64]:
     )
 
 
-def bump(u: F64) -> tuple[F64, F64, F64]:
+def bump(u: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Bump ``64 u³ (1 − u)³`` (peak 1 at u = ½) and its first two derivatives in u."""
     return (
         64 * u**3 * (1 - u) ** 3,

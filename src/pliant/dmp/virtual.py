@@ -15,12 +15,13 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from pliant._types import FloatArray
 from pliant._validate import as_array
-from pliant.dmp import _kernel as K
+from pliant.dmp import _kernels as K
+from pliant.dmp.basis import kernel_centres, kernel_widths, lwr_weights, ridge_weights
 from pliant.dmp.demonstration import Demonstration, differentiate
-from pliant.dmp.kernels import kernel_centres, kernel_widths, lwr_weights, ridge_weights
 from pliant.dmp.orientation import error_rates_from_omega, orientation_errors, orientation_target
 from pliant.dmp.params import DMPParams
 from pliant.dmp.phase import time_scale
@@ -37,8 +38,6 @@ from pliant.dmp.scaling import (
 from pliant.errors import ConfigError, DemonstrationError, NonFiniteError, ShapeError
 from pliant.geometry.quaternion import quat_error, quat_normalize
 
-F64 = NDArray[np.float64]
-
 _ZERO3 = np.zeros(3)
 _ZERO6 = np.zeros(6)
 
@@ -51,14 +50,14 @@ class VirtualDMP:
 
     def __init__(
         self,
-        weights_p: F64,
-        weights_q: F64,
+        weights_p: FloatArray,
+        weights_q: FloatArray,
         params: DMPParams,
         tau0: float,
-        y0_d: F64,
-        g_d: F64,
-        q0_d: F64,
-        qg_d: F64,
+        y0_d: FloatArray,
+        g_d: FloatArray,
+        q0_d: FloatArray,
+        qg_d: FloatArray,
     ) -> None:
         n = params.n_kernels
         wp = as_array(weights_p, (n, 3), "weights_p")
@@ -236,10 +235,10 @@ class VirtualDMP:
         self._ref = ref = self._make_ref()
         return ref
 
-    def rollout(self, n_steps: int, dt: float) -> dict[str, F64]:
+    def rollout(self, n_steps: int, dt: float) -> dict[str, FloatArray]:
         """Open-loop run (``e_p = v_obs = 0``) from the current state; arrays with n_steps + 1 rows."""
         names = ("y", "dy", "ddy", "Q_d", "w_d", "dw_d")
-        out: dict[str, list[F64 | float]] = {n: [] for n in (*names, "time_scale", "x")}
+        out: dict[str, list[FloatArray | float]] = {n: [] for n in (*names, "time_scale", "x")}
         ref = self.reference
         for k in range(n_steps + 1):
             for n in names:
@@ -277,32 +276,32 @@ class VirtualDMP:
         return self._tau0
 
     @property
-    def goal_p(self) -> F64:
+    def goal_p(self) -> FloatArray:
         """Current position goal (3,) [m]."""
         return self._st[K.G : K.G + 3].copy()
 
     @property
-    def goal_Q(self) -> F64:
+    def goal_Q(self) -> FloatArray:
         """Orientation goal (4,) wxyz."""
         return self._cfg[K.QG : K.QG + 4].copy()
 
     @property
-    def scaling_p(self) -> F64:
+    def scaling_p(self) -> FloatArray:
         """Position spatial scaling S_P (3, 3)."""
         return self._cfg[K.SP : K.SP + 9].reshape(3, 3).copy()
 
     @property
-    def scaling_q(self) -> F64:
+    def scaling_q(self) -> FloatArray:
         """Orientation spatial scaling S_Q (3, 3)."""
         return self._cfg[K.SQ : K.SQ + 9].reshape(3, 3).copy()
 
     @property
-    def weights(self) -> tuple[F64, F64]:
+    def weights(self) -> tuple[FloatArray, FloatArray]:
         """Learned weights ``(W_P, W_Q)``, each (N, 3)."""
         return self._mw[:, :3].copy(), self._mw[:, 3:6].copy()
 
     @property
-    def demo_endpoints(self) -> tuple[F64, F64, F64, F64]:
+    def demo_endpoints(self) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
         """Demonstrated ``(y0_d, g_d, Q0_d, Qg_d)``."""
         return self._y0_d.copy(), self._g_d.copy(), self._q0_d.copy(), self._qg_d.copy()
 
@@ -314,7 +313,7 @@ class VirtualDMP:
         return Reference(b[0:3], b[3:6], b[6:9], b[9:13], b[13:16], b[16:19], float(st[K.TAU]), float(st[K.X]))
 
     @staticmethod
-    def _vec3(v: ArrayLike, name: str) -> F64:
+    def _vec3(v: ArrayLike, name: str) -> FloatArray:
         a = np.ascontiguousarray(v, dtype=np.float64)
         if a.shape != (3,):
             raise ShapeError(f"{name}: expected shape (3,), got {a.shape}")

@@ -18,8 +18,9 @@ from dataclasses import dataclass
 
 import numpy as np
 from numba import njit
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from pliant._types import FloatArray
 from pliant._validate import as_array
 from pliant.errors import ShapeError
 from pliant.geometry.segment import (
@@ -28,8 +29,6 @@ from pliant.geometry.segment import (
     point_segment_t,
     segment_segment_st,
 )
-
-FloatArray = NDArray[np.float64]
 
 #: Two endpoint heights closer than this [m] count as a tie for the capsule-plane witness (spec Sec. 3.2).
 PLANE_TIE_EPS = 1e-9

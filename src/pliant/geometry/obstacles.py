@@ -5,12 +5,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from pliant._types import FloatArray
 from pliant._validate import as_array
 from pliant.errors import ShapeError
-
-FloatArray = NDArray[np.float64]
 
 #: Influence distance of the workbench plane [m] (spec Sec. 11: at rho it biases the goal by 2-17 mm).
 WORKBENCH_INFLUENCE = 0.10

@@ -15,10 +15,11 @@ vector ``θ k`` with ``θ ∈ [0, π]``; ``exp(r) = [cos‖r‖, sin‖r‖ r/�
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from pliant._types import FloatArray
 from pliant.errors import QuaternionError, ShapeError
-from pliant.geometry._quat_kernels import (  # the kernels are part of this module's API
+from pliant.geometry._kernels import (  # the kernels are part of this module's API
     jr_dot_nb,
     jr_inv_nb,
     jr_nb,
@@ -60,27 +61,25 @@ __all__ = [
     "slerp",
 ]
 
-F64 = NDArray[np.float64]
-
 
 # ---------------------------------------------------------------------------------------------------------
 # numpy functions, broadcasting over leading axes
 # ---------------------------------------------------------------------------------------------------------
-def _as_quat(q: ArrayLike, name: str = "quaternion") -> F64:
+def _as_quat(q: ArrayLike, name: str = "quaternion") -> FloatArray:
     arr = np.asarray(q, dtype=np.float64)
     if arr.ndim == 0 or arr.shape[-1] != 4:
         raise ShapeError(f"{name}: expected shape (..., 4) in [w, x, y, z] order, got {arr.shape}")
     return arr
 
 
-def _as_vec3(v: ArrayLike, name: str) -> F64:
+def _as_vec3(v: ArrayLike, name: str) -> FloatArray:
     arr = np.asarray(v, dtype=np.float64)
     if arr.ndim == 0 or arr.shape[-1] != 3:
         raise ShapeError(f"{name}: expected shape (..., 3), got {arr.shape}")
     return arr
 
 
-def quat_normalize(q: ArrayLike, tol: float | None = None) -> F64:
+def quat_normalize(q: ArrayLike, tol: float | None = None) -> FloatArray:
     """Normalise quaternions; with ``tol``, raise :class:`QuaternionError` if ``|‖q‖ − 1| > tol``."""
     arr = _as_quat(q)
     n = np.linalg.norm(arr, axis=-1, keepdims=True)
@@ -93,13 +92,13 @@ def quat_normalize(q: ArrayLike, tol: float | None = None) -> F64:
     return arr / n
 
 
-def quat_conj(q: ArrayLike) -> F64:
+def quat_conj(q: ArrayLike) -> FloatArray:
     """Conjugate ``Q̄ = [w, −x, −y, −z]``."""
     arr = _as_quat(q)
     return arr * np.array([1.0, -1.0, -1.0, -1.0])
 
 
-def quat_mul(a: ArrayLike, b: ArrayLike) -> F64:
+def quat_mul(a: ArrayLike, b: ArrayLike) -> FloatArray:
     """Hamilton product ``a ⊗ b`` (broadcasting)."""
     qa, qb = _as_quat(a, "a"), _as_quat(b, "b")
     w1, x1, y1, z1 = np.moveaxis(qa, -1, 0)
@@ -115,7 +114,7 @@ def quat_mul(a: ArrayLike, b: ArrayLike) -> F64:
     )
 
 
-def quat_log(q: ArrayLike) -> F64:
+def quat_log(q: ArrayLike) -> FloatArray:
     """``log(Q)`` with the shortest-path sign (spec §0); ``(..., 3)``, norm θ/2."""
     arr = _as_quat(q)
     arr = np.where(arr[..., :1] < 0.0, -arr, arr)
@@ -127,7 +126,7 @@ def quat_log(q: ArrayLike) -> F64:
     return f[..., None] * v
 
 
-def quat_exp(r: ArrayLike) -> F64:
+def quat_exp(r: ArrayLike) -> FloatArray:
     """``exp(r) = [cos‖r‖, sin‖r‖ r/‖r‖]`` (spec §0); ``(..., 4)``."""
     v = _as_vec3(r, "r")
     phi = np.linalg.norm(v, axis=-1)
@@ -136,12 +135,12 @@ def quat_exp(r: ArrayLike) -> F64:
     return np.concatenate((np.cos(phi)[..., None], sinc[..., None] * v), axis=-1)
 
 
-def quat_error(q1: ArrayLike, q2: ArrayLike) -> F64:
+def quat_error(q1: ArrayLike, q2: ArrayLike) -> FloatArray:
     """Orientation error ``2 log(Q1 ⊗ Q̄2)`` [rad]; ``Q`` and ``−Q`` give the same error."""
     return 2.0 * quat_log(quat_mul(q1, quat_conj(q2)))
 
 
-def quat_to_rotmat(q: ArrayLike) -> F64:
+def quat_to_rotmat(q: ArrayLike) -> FloatArray:
     """Rotation matrices ``(..., 3, 3)`` of unit quaternions."""
     arr = _as_quat(q)
     w, x, y, z = np.moveaxis(arr, -1, 0)
@@ -158,7 +157,7 @@ def quat_to_rotmat(q: ArrayLike) -> F64:
     return r
 
 
-def rotmat_to_quat(rot: ArrayLike) -> F64:
+def rotmat_to_quat(rot: ArrayLike) -> FloatArray:
     """Unit quaternion (``w ≥ 0``) of rotation matrices ``(..., 3, 3)`` (Shepperd's method)."""
     m = np.asarray(rot, dtype=np.float64)
     if m.ndim < 2 or m.shape[-2:] != (3, 3):
@@ -185,7 +184,7 @@ def rotmat_to_quat(rot: ArrayLike) -> F64:
     return np.where(q[..., :1] < 0.0, -q, q)
 
 
-def make_continuous(quats: ArrayLike) -> F64:
+def make_continuous(quats: ArrayLike) -> FloatArray:
     """Flip signs along a sequence ``(K, 4)`` so that consecutive quaternions have ``Q_kᵀQ_{k−1} ≥ 0``."""
     arr = _as_quat(quats, "quats")
     if arr.ndim != 2:
@@ -197,7 +196,7 @@ def make_continuous(quats: ArrayLike) -> F64:
     return arr * signs[:, None]
 
 
-def slerp(q0: ArrayLike, q1: ArrayLike, s: ArrayLike) -> F64:
+def slerp(q0: ArrayLike, q1: ArrayLike, s: ArrayLike) -> FloatArray:
     """Shortest-path spherical interpolation ``Q0 ⊗ exp(s log(Q̄0 ⊗ Q1))`` for ``s ∈ [0, 1]`` (broadcasts)."""
     a, b = _as_quat(q0, "q0"), _as_quat(q1, "q1")
     r = quat_log(quat_mul(quat_conj(a), b))
@@ -205,7 +204,7 @@ def slerp(q0: ArrayLike, q1: ArrayLike, s: ArrayLike) -> F64:
     return quat_mul(a, quat_exp(sv * r))
 
 
-def skew(v: ArrayLike) -> F64:
+def skew(v: ArrayLike) -> FloatArray:
     """Skew matrix ``S(v)`` with ``S(v) u = v × u``; ``(..., 3, 3)``."""
     x = _as_vec3(v, "v")
     z = np.zeros(x.shape[:-1])
@@ -219,17 +218,17 @@ def skew(v: ArrayLike) -> F64:
     )
 
 
-def jr(e: ArrayLike) -> F64:
+def jr(e: ArrayLike) -> FloatArray:
     """``J_r(e)`` for one rotation vector ``(3,)`` (wraps :func:`jr_nb`)."""
     return jr_nb(np.ascontiguousarray(_as_vec3(e, "e"), dtype=np.float64))
 
 
-def jr_inv(e: ArrayLike) -> F64:
+def jr_inv(e: ArrayLike) -> FloatArray:
     """``J_r(e)⁻¹`` for one rotation vector ``(3,)`` (wraps :func:`jr_inv_nb`)."""
     return jr_inv_nb(np.ascontiguousarray(_as_vec3(e, "e"), dtype=np.float64))
 
 
-def jr_dot(e: ArrayLike, de: ArrayLike) -> F64:
+def jr_dot(e: ArrayLike, de: ArrayLike) -> FloatArray:
     """``J̇_r(e, ė)`` for one rotation vector and its rate ``(3,)`` (wraps :func:`jr_dot_nb`)."""
     return jr_dot_nb(
         np.ascontiguousarray(_as_vec3(e, "e"), dtype=np.float64),

@@ -1,7 +1,7 @@
 """Scalar closest-point kernels for segments (spec Sec. 3), shared by every batched distance kernel.
 
 These are small ``@njit`` functions on plain floats (no arrays), so that numba inlines them into the
-batched loops of :mod:`pliant.geometry.distances` and :mod:`pliant.avoidance.kernel`. Vectors travel as
+batched loops of :mod:`pliant.geometry.distances` and :mod:`pliant.avoidance._kernels`. Vectors travel as
 3-tuples of floats.
 """
 

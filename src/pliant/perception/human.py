@@ -26,10 +26,11 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from pliant._types import FloatArray
 from pliant._validate import as_array
-from pliant.analysis.iso15066 import BodyRegion, effective_mass, stiffness
+from pliant.body.iso15066 import BodyRegion, effective_mass, stiffness
 from pliant.errors import ConfigError
 from pliant.perception.hermite import HermiteTable
 from pliant.perception.motion import min_jerk
@@ -57,7 +58,6 @@ from pliant.perception.skeleton import (
 
 __all__ = ["JOINTS", "HumanWorker"]
 
-FloatArray = NDArray[np.float64]
 
 _H = 1e-6  # central-difference step of the sphere velocities [s] (small: the work onset is only C1)
 _KNOT = 2e-3  # knot spacing of the sphere table [s]

@@ -14,12 +14,11 @@ from bisect import bisect_right
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from pliant._types import FloatArray
 from pliant._validate import as_array
 from pliant.errors import ConfigError
-
-FloatArray = NDArray[np.float64]
 
 
 def _finite(value: float, name: str, *, positive: bool = False, nonneg: bool = False) -> float:

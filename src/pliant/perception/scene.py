@@ -14,17 +14,15 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
+from pliant._types import FloatArray
 from pliant._validate import as_array
-from pliant.analysis.iso15066 import BodyRegion, effective_mass, stiffness
+from pliant.body.iso15066 import BodyRegion, effective_mass, stiffness
 from pliant.errors import ConfigError
 from pliant.geometry.obstacles import WORKBENCH_INFLUENCE, Obstacles
 from pliant.perception.human import HumanWorker
 from pliant.perception.motion import Motion
 from pliant.perception.sensor import Perception, PerceptionModel
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

@@ -16,13 +16,11 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from pliant._types import BoolArray, FloatArray
 from pliant.errors import ConfigError
 from pliant.geometry.obstacles import Obstacles
-
-FloatArray = NDArray[np.float64]
-BoolArray = NDArray[np.bool_]
 
 # A sample instant k/rate counts as reached when t is within this of it (ticks are float sums of dt).
 _EPS_T = 1e-9

@@ -11,12 +11,10 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numpy.typing import NDArray
 
-from pliant.analysis.iso15066 import BodyRegion
+from pliant._types import FloatArray
+from pliant.body.iso15066 import BodyRegion
 from pliant.errors import ConfigError
-
-FloatArray = NDArray[np.float64]
 
 JOINTS = (
     "pelvis",

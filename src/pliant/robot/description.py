@@ -13,11 +13,9 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import NDArray
 
+from pliant._types import FloatArray
 from pliant.errors import ModelError
-
-FloatArray = NDArray[np.float64]
 
 #: Rotor inertia (armature) added to every joint in plant AND model [kg m^2].
 #: An assumption of the order of reflected motor inertias, not an iiwa datum (spec Sec. 11):

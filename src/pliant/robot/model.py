@@ -6,15 +6,14 @@ from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from pliant._types import FloatArray
 from pliant._validate import as_array
 from pliant.errors import ConfigError, ModelError, NonFiniteError
-from pliant.robot._fk_kernel import all_finite, chain_kinematics, rotation_to_quaternion
+from pliant.robot._kernels import all_finite, chain_kinematics, rotation_to_quaternion
 from pliant.robot.description import DEFAULT_ARMATURE, FLANGE_FRAME, RobotDescription
 from pliant.robot.kinematics import CapsuleCover, Kinematics
-
-FloatArray = NDArray[np.float64]
 
 
 class RobotModel:

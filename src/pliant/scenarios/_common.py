@@ -6,7 +6,7 @@ from typing import Any
 
 import numpy as np
 
-from pliant.analysis.iso15066 import BodyRegion, limits
+from pliant.body.iso15066 import BodyRegion, limits
 from pliant.sim.log import RunLog
 
 

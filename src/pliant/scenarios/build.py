@@ -9,10 +9,10 @@ from typing import Any, TypeVar
 
 import mujoco
 import numpy as np
-from numpy.typing import NDArray
 
-from pliant.analysis.iso15066 import BodyRegion, effective_mass, stiffness
+from pliant._types import FloatArray
 from pliant.avoidance.params import AvoidanceParams
+from pliant.body.iso15066 import BodyRegion, effective_mass, stiffness
 from pliant.control.controller import Controller, MovingGoal
 from pliant.control.params import ControllerParams, SafetyParams
 from pliant.dmp.demonstration import Demonstration
@@ -28,7 +28,6 @@ from pliant.scenarios.config import ConveyorConfig, MotionConfig, ScenarioConfig
 from pliant.sim.plant import MuJoCoPlant
 from pliant.sim.scene import PlantOptions, SceneBuilder
 
-FloatArray = NDArray[np.float64]
 T = TypeVar("T")
 
 

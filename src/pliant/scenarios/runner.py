@@ -6,8 +6,8 @@ from dataclasses import dataclass
 
 import mujoco
 import numpy as np
-from numpy.typing import NDArray
 
+from pliant._types import FloatArray
 from pliant.geometry.distances import capsule_sphere_distance_unchecked, geom_capsule_endpoints
 from pliant.geometry.obstacles import Obstacles
 from pliant.scenarios.build import ScenarioSetup, build
@@ -15,8 +15,6 @@ from pliant.scenarios.config import ScenarioConfig
 from pliant.sim.log import RunLog
 from pliant.sim.loop import run_closed_loop
 from pliant.sim.plant import MuJoCoPlant
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass

@@ -9,12 +9,10 @@ from typing import Any
 
 import h5py
 import numpy as np
-from numpy.typing import NDArray
 
+from pliant._types import FloatArray
 from pliant.control.controller import ControlOutput
 from pliant.errors import ConfigError
-
-FloatArray = NDArray[np.float64]
 
 #: name -> shape of one sample (the signals every figure and check needs)
 CHANNELS: dict[str, tuple[int, ...]] = {

@@ -5,16 +5,13 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-import numpy as np
-from numpy.typing import NDArray
 from tqdm import tqdm
 
+from pliant._types import FloatArray
 from pliant.control.controller import Controller
 from pliant.geometry.obstacles import Obstacles
 from pliant.sim.log import RunLog
 from pliant.sim.plant import MuJoCoPlant
-
-FloatArray = NDArray[np.float64]
 
 #: Called before each control tick with (t, plant); returns the obstacles the controller sees, or None.
 TickHook = Callable[[float, MuJoCoPlant], "Obstacles | None"]

@@ -4,14 +4,13 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from pliant._types import FloatArray
 from pliant.control.state import RobotState
 from pliant.errors import ConfigError
 from pliant.robot.description import FLANGE_FRAME
 from pliant.sim.scene import FLANGE_SITE
-
-FloatArray = NDArray[np.float64]
 
 
 class MuJoCoPlant:

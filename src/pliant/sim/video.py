@@ -26,10 +26,10 @@ import numpy as np
 from numpy.typing import NDArray
 from tqdm import tqdm
 
+from pliant._types import FloatArray
 from pliant.errors import ConfigError, ShapeError
 from pliant.sim.log import RunLog
 
-FloatArray = NDArray[np.float64]
 #: ``setter(frame_index, data)`` writes the state of one frame into ``data`` (qpos, mocap_pos, ...).
 FrameSetter = Callable[[int, mujoco.MjData], None]
 

@@ -1,6 +1,6 @@
 """ISO/TS 15066:2016 Annex A body model: contact limits, effective mass and stiffness per body region.
 
-The numbers live in one data file, ``analysis/data/iso15066.yaml`` (Tables A.2 and A.3, with the citation);
+The numbers live in one data file, ``body/data/iso15066.yaml`` (Tables A.2 and A.3, with the citation);
 this module only loads and exposes them. The transient-contact energy model of Annex A is
 :func:`max_relative_speed`. These are thresholds for reporting simulated contacts, not a certified safety
 function (spec ``safety.md`` §A1).
@@ -116,7 +116,7 @@ class RegionData:
 @cache
 def table() -> dict[BodyRegion, RegionData]:
     """Load the Annex A tables from the package data file (cached)."""
-    text = resources.files("pliant.analysis").joinpath("data/iso15066.yaml").read_text(encoding="utf-8")
+    text = resources.files("pliant.body").joinpath("data/iso15066.yaml").read_text(encoding="utf-8")
     raw: dict[str, Any] = yaml.safe_load(text)
     out: dict[BodyRegion, RegionData] = {}
     for name, entry in raw["regions"].items():

@@ -11,9 +11,8 @@ import math
 
 import numpy as np
 from numba import njit
-from numpy.typing import NDArray
 
-F64 = NDArray[np.float64]
+from pliant._types import FloatArray
 
 # Below these angles the closed forms lose digits to cancellation; the series are exact to ~1e-18 there.
 _SMALL_A = 1e-6
@@ -21,7 +20,7 @@ _SMALL_BC = 1e-2
 
 
 @njit(cache=True)
-def quat_mul_nb(a: F64, b: F64) -> F64:
+def quat_mul_nb(a: FloatArray, b: FloatArray) -> FloatArray:
     """Hamilton product ``a ⊗ b`` of two ``(4,)`` quaternions."""
     out = np.empty(4)
     out[0] = a[0] * b[0] - a[1] * b[1] - a[2] * b[2] - a[3] * b[3]
@@ -32,7 +31,7 @@ def quat_mul_nb(a: F64, b: F64) -> F64:
 
 
 @njit(cache=True)
-def quat_log_nb(q: F64) -> F64:
+def quat_log_nb(q: FloatArray) -> FloatArray:
     """``log(Q)`` with the shortest-path sign (``‖log‖ = θ/2``); ``(3,)``."""
     s = 1.0 if q[0] >= 0.0 else -1.0
     w = s * q[0]
@@ -47,7 +46,7 @@ def quat_log_nb(q: F64) -> F64:
 
 
 @njit(cache=True)
-def quat_exp_nb(r: F64) -> F64:
+def quat_exp_nb(r: FloatArray) -> FloatArray:
     """``exp(r) = [cos‖r‖, sin‖r‖ r/‖r‖]`` for ``r ∈ R³``; ``(4,)``."""
     phi = math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
     if phi < 1e-4:
@@ -64,7 +63,7 @@ def quat_exp_nb(r: F64) -> F64:
 
 
 @njit(cache=True)
-def quat_error_into(q1: F64, q2: F64, out: F64) -> None:
+def quat_error_into(q1: FloatArray, q2: FloatArray, out: FloatArray) -> None:
     """``out = 2 log(Q1 ⊗ Q̄2)`` (rotation vector, rad) without allocating; invariant to either input's sign."""
     w1, x1, y1, z1 = q1[0], q1[1], q1[2], q1[3]
     w2, x2, y2, z2 = q2[0], -q2[1], -q2[2], -q2[3]
@@ -82,7 +81,7 @@ def quat_error_into(q1: F64, q2: F64, out: F64) -> None:
 
 
 @njit(cache=True)
-def quat_error_nb(q1: F64, q2: F64) -> F64:
+def quat_error_nb(q1: FloatArray, q2: FloatArray) -> FloatArray:
     """Orientation error ``2 log(Q1 ⊗ Q̄2)`` (rotation vector, rad); invariant to the sign of either input."""
     out = np.empty(3)
     quat_error_into(q1, q2, out)
@@ -113,7 +112,7 @@ def _jr_coeffs(th: float) -> tuple[float, float, float, float, float]:
 
 
 @njit(cache=True)
-def _skew(v: F64) -> F64:
+def _skew(v: FloatArray) -> FloatArray:
     s = np.zeros((3, 3))
     s[0, 1] = -v[2]
     s[0, 2] = v[1]
@@ -125,7 +124,7 @@ def _skew(v: F64) -> F64:
 
 
 @njit(cache=True)
-def _mm3(a: F64, b: F64) -> F64:
+def _mm3(a: FloatArray, b: FloatArray) -> FloatArray:
     # Hand-written 3×3 product: numba's ``@`` calls BLAS, which costs ~0.3 µs per call at this size.
     out = np.empty((3, 3))
     for i in range(3):
@@ -135,7 +134,7 @@ def _mm3(a: F64, b: F64) -> F64:
 
 
 @njit(cache=True)
-def mv3_nb(a: F64, v: F64) -> F64:
+def mv3_nb(a: FloatArray, v: FloatArray) -> FloatArray:
     """3×3 matrix times 3-vector without BLAS (cheap inside other kernels)."""
     out = np.empty(3)
     for i in range(3):
@@ -144,7 +143,7 @@ def mv3_nb(a: F64, v: F64) -> F64:
 
 
 @njit(cache=True)
-def jr_nb(e: F64) -> F64:
+def jr_nb(e: FloatArray) -> FloatArray:
     """``J_r(e) = I − a S(e) + b S(e)²`` (spec §0); maps ``−ė`` to ω for ``Q = exp(−½e) ⊗ Q_g``."""
     a, b, _, _, _ = _jr_coeffs(math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]))
     s = _skew(e)
@@ -152,7 +151,7 @@ def jr_nb(e: F64) -> F64:
 
 
 @njit(cache=True)
-def jr_inv_nb(e: F64) -> F64:
+def jr_inv_nb(e: FloatArray) -> FloatArray:
     """``J_r(e)⁻¹ = I + ½ S(e) + c S(e)²`` (spec §0); singular only at ‖e‖ = 2π."""
     _, _, c, _, _ = _jr_coeffs(math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]))
     s = _skew(e)
@@ -160,7 +159,7 @@ def jr_inv_nb(e: F64) -> F64:
 
 
 @njit(cache=True)
-def jr_dot_nb(e: F64, de: F64) -> F64:
+def jr_dot_nb(e: FloatArray, de: FloatArray) -> FloatArray:
     """Time derivative ``J̇_r(e, ė)`` (spec §0), written with ``θ̇ θ = eᵀė`` so that θ = 0 is regular."""
     a, b, _, ap, bp = _jr_coeffs(math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]))
     ede = e[0] * de[0] + e[1] * de[1] + e[2] * de[2]
@@ -170,7 +169,7 @@ def jr_dot_nb(e: F64, de: F64) -> F64:
 
 
 @njit(cache=True)
-def quat_to_rotmat_into(q: F64, r: F64) -> None:
+def quat_to_rotmat_into(q: FloatArray, r: FloatArray) -> None:
     """``r`` = rotation matrix of the unit quaternion ``q`` (3, 3), written in place."""
     w, x, y, z = q[0], q[1], q[2], q[3]
     r[0, 0] = 1.0 - 2.0 * (y * y + z * z)
@@ -185,7 +184,7 @@ def quat_to_rotmat_into(q: F64, r: F64) -> None:
 
 
 @njit(cache=True)
-def quat_to_rotmat_nb(q: F64) -> F64:
+def quat_to_rotmat_nb(q: FloatArray) -> FloatArray:
     """Rotation matrix of a unit quaternion; ``(3, 3)``."""
     r = np.empty((3, 3))
     quat_to_rotmat_into(q, r)

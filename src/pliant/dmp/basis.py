@@ -1,17 +1,15 @@
 """Gaussian kernels, the forcing term (paper eq. 17) and its regression (spec §4.1, §4.2).
 
-The per-tick forcing evaluation lives in the numba step kernel (:mod:`pliant.dmp._kernel`); these numpy
+The per-tick forcing evaluation lives in the numba step kernel (:mod:`pliant.dmp._kernels`); these numpy
 functions are used for learning and as the reference implementation in tests.
 """
 
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
+from pliant._types import FloatArray
 from pliant.errors import ConfigError
-
-F64 = NDArray[np.float64]
 
 #: Added to ``Σψ`` in the normalisation of eq. 17 (spec §4.1).
 PSI_EPS = 1e-12
@@ -19,34 +17,34 @@ PSI_EPS = 1e-12
 LWR_EPS = 1e-10
 
 
-def kernel_centres(n_kernels: int, alpha_x: float) -> F64:
+def kernel_centres(n_kernels: int, alpha_x: float) -> FloatArray:
     """Centres ``c_i = exp(−α_x (i−1)/(N−1))``: the phase at uniformly spaced times over [0, τ0]."""
     if n_kernels < 2:
         raise ConfigError(f"n_kernels: expected >= 2, got {n_kernels}")
     return np.exp(-alpha_x * np.arange(n_kernels) / (n_kernels - 1))
 
 
-def kernel_widths(centres: F64, sigma_h: float = 1.0) -> F64:
+def kernel_widths(centres: FloatArray, sigma_h: float = 1.0) -> FloatArray:
     """Inverse widths ``h_i = 1/(σ_h (c_{i+1} − c_i))²`` with the last one copied (AUTH ``DMP_.cpp``)."""
     d = np.diff(centres)
     h = 1.0 / (sigma_h * d) ** 2
     return np.append(h, h[-1])
 
 
-def basis(x: F64, centres: F64, widths: F64) -> F64:
+def basis(x: FloatArray, centres: FloatArray, widths: FloatArray) -> FloatArray:
     """Kernel activations ``ψ_i(x) = exp(−h_i (x − c_i)²)``; ``(K, N)`` for phases ``x`` of shape ``(K,)``."""
     xx = np.atleast_1d(np.asarray(x, dtype=np.float64))
     return np.exp(-widths * (xx[:, None] - centres) ** 2)
 
 
-def forcing(x: F64, weights: F64, centres: F64, widths: F64) -> F64:
+def forcing(x: FloatArray, weights: FloatArray, centres: FloatArray, widths: FloatArray) -> FloatArray:
     """Forcing term ``F(x) = x Σ w_i ψ_i / Σ ψ_i`` (eq. 17); ``(K, D)`` for weights ``(N, D)``."""
     xx = np.atleast_1d(np.asarray(x, dtype=np.float64))
     psi = basis(xx, centres, widths)
     return xx[:, None] * (psi @ weights) / (psi.sum(axis=1, keepdims=True) + PSI_EPS)
 
 
-def lwr_weights(x: F64, f_target: F64, centres: F64, widths: F64) -> F64:
+def lwr_weights(x: FloatArray, f_target: FloatArray, centres: FloatArray, widths: FloatArray) -> FloatArray:
     """Locally weighted regression ``w_i = Σ ψ_i x F / (Σ ψ_i x² + 1e-10)`` per dimension; ``(N, D)``."""
     psi = basis(x, centres, widths)
     num = psi.T @ (x[:, None] * f_target)
@@ -54,7 +52,9 @@ def lwr_weights(x: F64, f_target: F64, centres: F64, widths: F64) -> F64:
     return num / den[:, None]
 
 
-def ridge_weights(x: F64, f_target: F64, centres: F64, widths: F64, lam: float = 1e-8) -> F64:
+def ridge_weights(
+    x: FloatArray, f_target: FloatArray, centres: FloatArray, widths: FloatArray, lam: float = 1e-8
+) -> FloatArray:
     """Global ridge least squares on the normalised features ``x ψ_i/Σψ`` of eq. 17; ``(N, D)``.
 
     ``lam`` is relative to the mean diagonal of the Gram matrix, so it does not depend on the sample count.

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from pliant.dmp.kernels import basis, forcing, kernel_centres, kernel_widths, lwr_weights, ridge_weights
+from pliant.dmp.basis import basis, forcing, kernel_centres, kernel_widths, lwr_weights, ridge_weights
 
 
 def test_centres_are_the_phase_at_uniform_times() -> None:

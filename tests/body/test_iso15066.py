@@ -6,8 +6,8 @@ import math
 
 import pytest
 
-from pliant.analysis import iso15066 as iso
-from pliant.analysis.iso15066 import BodyRegion
+from pliant.body import iso15066 as iso
+from pliant.body.iso15066 import BodyRegion
 from pliant.errors import ConfigError, PliantError
 
 # Spec safety.md §A1: Table A.2 (quasi-static, transient force [N]) and Table A.3 (K [N/mm], m_H [kg]).
