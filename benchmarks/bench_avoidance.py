@@ -1,5 +1,6 @@
 """µs per avoidance evaluation (distances + metric + gradient + law) on the iiwa, 6 capsules vs N spheres
-plus the workbench plane: the full ``AvoidanceField.evaluate`` and the bare numba kernel.
+plus the workbench plane: the full ``AvoidanceField.evaluate`` and the bare numba kernel (its four named
+structures, ``AvoidanceField.kernel_args``), and the number of compiled kernel signatures (one is expected).
 
 Run: ``.venv/bin/python benchmarks/bench_avoidance.py``. Targets: <= 10 µs (N = 20), <= 100 µs (N = 1000).
 """
@@ -9,8 +10,8 @@ from __future__ import annotations
 import time
 
 import numpy as np
-from pliant.avoidance._kernels import avoidance_kernel
 
+from pliant.avoidance._kernels import avoidance_kernel
 from pliant.avoidance.params import AvoidanceParams
 from pliant.avoidance.signal import AvoidanceField
 from pliant.geometry.obstacles import Obstacles
@@ -50,6 +51,7 @@ def main() -> None:
         args = field.kernel_args(kin, ob)
         k_med, k_p99 = _time(lambda args=args: avoidance_kernel(*args))
         print(f"{n:>10} | {ev_med:>15.2f} {ev_p99:>8.2f} | {k_med:>13.2f} {k_p99:>8.2f} | {active} (m={sig.m:.3f})")
+    print(f"compiled kernel signatures: {len(avoidance_kernel.signatures)}")
 
 
 if __name__ == "__main__":

@@ -31,14 +31,20 @@ def _stats(samples_s: list[float]) -> tuple[float, float]:
 
 def bench_pliant(demo) -> dict[str, tuple[float, float]]:
     VirtualDMP.learn(demo)  # JIT compile / cache load outside the timing
-    learn = []
-    for _ in range(7):
-        t0 = time.perf_counter()
-        dmp = VirtualDMP.learn(demo, DMPParams())
-        learn.append(time.perf_counter() - t0)
+    out = {}
+    for label, params in (
+        ("learn (10 s demo, 1 kHz)", DMPParams()),
+        ("learn, regression='lwr'", DMPParams(regression="lwr")),
+    ):
+        learn = []
+        for _ in range(7):
+            t0 = time.perf_counter()
+            VirtualDMP.learn(demo, params)
+            learn.append(time.perf_counter() - t0)
+        out[label] = _stats(learn)
+    dmp = VirtualDMP.learn(demo, DMPParams())
     z3, z6 = np.zeros(3), np.zeros(6)
     e_p, de_p, v = np.array([0.01, -0.02, 0.005]), np.array([0.1, 0.0, -0.05]), np.full(6, 0.01)
-    out = {"learn (10 s demo, 1 kHz)": _stats(learn)}
     for label, args in (("step, zero inputs", (z3, z3, z6)), ("step, e_p and v_obs", (e_p, de_p, v))):
         dmp.reset(demo.position[0], demo.quaternion[0])
         for _ in range(1000):

@@ -19,7 +19,7 @@ from pliant.robot.model import RobotModel
 
 OUT = Path(__file__).resolve().parents[1] / "src" / "pliant" / "scenarios" / "demos"
 
-#: q_start of S1/S2 (spec Sec. 5.2: sigma_min(J) = 0.21, genuine elbow self-motion)
+#: q_start of S1/S2 (docs/algorithm.md §2.5: sigma_min(J) = 0.21, genuine elbow self-motion)
 Q_REACH = np.array([0.0, 0.6, 0.0, -1.4, 0.0, 1.0, 0.0])
 #: q_start of S3 and S4 (the same arm posture turned by -0.8 rad about the base)
 Q_LONG = np.array([-0.8, 0.6, 0.0, -1.4, 0.0, 1.0, 0.0])
@@ -34,7 +34,7 @@ def main() -> None:
     reach = min_jerk_demo(p0, p0 + np.array([-0.17, 0.45, -0.015]), q0=Q0, q_goal=Q0, duration=10.0)
     reach.to_npz(OUT / "reach.npz")
     # S3: a long reach (0.93 m) so that the static obstacle can sit on the path and still be out of
-    # the influence zone at the goal (spec Sec. 11); the flange also turns 30 deg about the world z axis
+    # the influence zone at the goal (docs/algorithm.md §8.4); the flange also turns 30 deg about the world z axis
     kin = robot.update(Q_LONG, np.zeros(7))
     p0, Q0 = kin.p, kin.Q
     goal = np.array([0.36, 0.50, 0.40])

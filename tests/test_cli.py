@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -28,8 +29,10 @@ def test_info_prints_both_engines_agreeing(capsys):
 def test_run_then_regenerate_figures(tmp_path, capsys):
     out = tmp_path / "s1"
     rc = main(["run", "s1_three_spheres", "--out", str(out), "--set", "duration=1.5", "--quiet", "--video"])
-    assert rc in (0, 1)  # a 1.5 s run cannot reach the goal: the report may fail its goal check
     report = json.loads((out / "report.json").read_text())
+    # 1.5 s of a 10 s reach ends before the goal deadline (1.5 T): the goal check fails, so the exit code is 1
+    assert report["passed"]["goal"] is False
+    assert rc == 1
     assert report["min_true_clearance_m"] > 0.05
     log = RunLog.load(out / "log.h5")
     assert log.length == 1500 and log.config["name"] == "s1_three_spheres"
@@ -47,6 +50,36 @@ def test_run_then_regenerate_figures(tmp_path, capsys):
     line = fig.axes[0].get_lines()[0]
     np.testing.assert_allclose(line.get_ydata(), np.linalg.norm(log["e_p"], axis=1))
     assert "wrote" in capsys.readouterr().out
+
+
+def _fake_run(passed):
+    def run(name, overrides, **kwargs):
+        return SimpleNamespace(files=[], report={"final_goal_error_m": 0.001, "passed": passed})
+
+    return run
+
+
+@pytest.mark.parametrize(
+    ("passed", "code"),
+    [
+        ({"goal": True, "clearance": True}, 0),
+        ({"goal": True, "clearance": False}, 1),
+        ({"goal": False, "clearance": False}, 1),
+    ],
+)
+def test_run_exit_code_is_0_only_when_every_check_passes(monkeypatch, capsys, passed, code):
+    """The contract: 0 = every check of the report passed, 1 = a check failed, 2 = bad input."""
+    from pliant.scenarios import registry
+
+    monkeypatch.setattr(registry, "run", _fake_run(passed))
+    assert main(["run", "s1_three_spheres", "--quiet", "--no-figures"]) == code
+    assert ("FAIL" in capsys.readouterr().out) == (code == 1)
+
+
+def test_bad_arguments_exit_2():
+    with pytest.raises(SystemExit) as exc:
+        main(["run"])  # no scenario: argparse rejects the command line
+    assert exc.value.code == 2
 
 
 def test_errors_exit_2_with_a_message(capsys):

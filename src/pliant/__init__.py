@@ -12,7 +12,6 @@ from pliant.errors import (
     NonFiniteError,
     PliantError,
     QuaternionError,
-    SafetyFault,
     ScenarioError,
     ShapeError,
 )
@@ -26,7 +25,6 @@ __all__ = [
     "NonFiniteError",
     "PliantError",
     "QuaternionError",
-    "SafetyFault",
     "ScenarioError",
     "ShapeError",
     "__version__",

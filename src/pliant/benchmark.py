@@ -80,16 +80,14 @@ def tick_table(ticks: int = 5000, spheres: int = 20) -> list[tuple[str, float, f
 
 def closed_loop_rtf(duration: float = 10.0, control_dt: float = 0.001) -> tuple[float, float]:
     """(real-time factor, us per tick) of the reaching task in MuJoCo: controller + physics + logging."""
-    from pliant.sim.loop import run_closed_loop
-    from pliant.sim.plant import MuJoCoPlant
-    from pliant.sim.scene import SceneBuilder
+    from pliant.sim.cell import build_cell
+    from pliant.sim.loop import WorldSample, run_closed_loop
 
-    robot, ctrl, _, _ = _setup(0)
-    plant = MuJoCoPlant(SceneBuilder().compile(), control_dt, robot.description.joint_names)
-    plant.reset(Q_START)
+    _, ctrl, _, _ = _setup(0)
+    plant = build_cell([]).make_plant(control_dt, Q_START)
     ctrl.reset(plant.read())
-    workbench = Obstacles.workbench()
-    log = run_closed_loop(ctrl, plant, duration, on_tick=lambda t, p: workbench)
+    sample = WorldSample(seen=Obstacles.workbench())
+    log = run_closed_loop(ctrl, plant, duration, world=lambda t: sample)
     rtf = float(log.meta["real_time_factor"])
     return rtf, control_dt / rtf * 1e6
 

@@ -16,22 +16,15 @@ from pliant.errors import PliantError
 
 def _cmd_info(args: argparse.Namespace) -> int:
     """Load the iiwa14 in Pinocchio and MuJoCo and print its kinematics at a nominal pose."""
-    import mujoco
-
     from pliant.robot.description import Q_START
     from pliant.robot.model import RobotModel
-    from pliant.sim.scene import FLANGE_SITE, build_robot_model
+    from pliant.sim.cell import build_cell
 
     q = np.asarray(args.q if args.q is not None else Q_START, dtype=float)
     robot = RobotModel()
     kin = robot.update(q, np.zeros(robot.dof))
-    m = build_robot_model()
-    d = mujoco.MjData(m)
-    d.qpos[:] = q
-    mujoco.mj_forward(m, d)
-    M = np.zeros((robot.dof, robot.dof))
-    mujoco.mj_fullM(m, d, M)
-    p_mj = d.site_xpos[m.site(FLANGE_SITE).id]
+    plant = build_cell([]).make_plant(0.001, q)  # at rest: MuJoCo's bias force is its gravity torque
+    p_mj, g_mj, M = plant.flange_position(), plant.bias_torque(), plant.mass_matrix()
     np.set_printoptions(precision=4, suppress=True)
     print(
         f"robot        : {robot.description.urdf_path.name} ({robot.dof} joints, armature {robot.armature[0]} kg m^2)"
@@ -39,7 +32,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
     print(f"q [rad]      : {q}")
     print(f"flange p [m] : {kin.p}   (MuJoCo {p_mj}, |diff| {np.linalg.norm(kin.p - p_mj):.1e})")
     print(f"flange Q     : {kin.Q}  [w, x, y, z]")
-    print(f"g(q) [Nm]    : {kin.g}   (MuJoCo |diff| {np.abs(kin.g - d.qfrc_bias).max():.1e})")
+    print(f"g(q) [Nm]    : {kin.g}   (MuJoCo |diff| {np.abs(kin.g - g_mj).max():.1e})")
     print(f"diag M       : {np.diag(kin.M)}   (MuJoCo |diff| {np.abs(kin.M - M).max():.1e})")
     print(f"sigma_min(J) : {np.linalg.svd(kin.J, compute_uv=False)[-1]:.4f}")
     print("capsules     :")

@@ -41,7 +41,3 @@ class ScenarioError(PliantError, KeyError):
 
     def __str__(self) -> str:  # KeyError would quote the message
         return str(self.args[0]) if self.args else ""
-
-
-class SafetyFault(PliantError, RuntimeError):
-    """The safety layer latched a fault; only an explicit reset clears it."""

@@ -41,7 +41,16 @@ def _base(extra: dict[str, tuple[int, ...]] | None = None) -> RunLog:
     c["flags"][:] = 0
     c["v_obs"][:] = 0.0
     c["dq_obs"][:] = 0.0
-    log.meta.update(scenario="synthetic", tau0=TAU0)
+    log.meta.update(
+        scenario="synthetic",
+        robot_limits={
+            "q_lower": desc.position_lower.tolist(),
+            "q_upper": desc.position_upper.tolist(),
+            "dq_max": desc.velocity_limit.tolist(),
+            "tau_max": desc.effort_limit.tolist(),
+        },
+        dmp_timing={"tau0": [TAU0], "c_sig": 0.07, "control_dt": DT},
+    )
     return log
 
 
@@ -119,12 +128,23 @@ def test_time_scaling_window_and_mask(log):
     assert mt.time_scaling(log, window=(20.0, 30.0)) is None
 
 
-def test_tau0_falls_back_to_config_then_minimum(log):
-    del log.meta["tau0"]
-    log.config = {"dmp": {"tau0": 4.0}}
-    assert mt.tau0(log) == 4.0
-    log.config = {}
-    assert mt.tau0(log) == TAU0
+def test_time_scaling_uses_the_logged_tau0_per_movement(log):
+    # two movements with tau0 = 2 and 4 s, both running at twice their nominal time scaling
+    log.meta["dmp_timing"]["tau0"] = [TAU0, 2 * TAU0]
+    log.channels["dmp_index"][:] = np.where(log["t"] < 5.0, 0, 1)
+    log.channels["time_scale"][:] = np.where(log["t"] < 5.0, 2 * TAU0, 4 * TAU0)
+    ts = mt.time_scaling(log)
+    assert ts.max_ratio == pytest.approx(2.0) and ts.median_ratio == pytest.approx(2.0)
+
+
+@pytest.mark.parametrize("key", ["robot_limits", "dmp_timing"])
+def test_a_log_without_its_robot_limits_or_dmp_timing_is_an_error_not_a_default(log, key):
+    del log.meta[key]
+    with pytest.raises(ConfigError, match=key):
+        mt.joint_margins(log) if key == "robot_limits" else mt.time_scaling(log)
+    log.meta[key] = {"tau0": [1.0]}  # incomplete: names what is missing
+    with pytest.raises(ConfigError, match="missing"):
+        mt.joint_margins(log) if key == "robot_limits" else mt.time_scaling(log)
 
 
 def _contact(log: RunLog) -> None:
@@ -189,6 +209,19 @@ def test_joint_margins(log):
     j = mt.joint_margins(log)
     assert j.joint == 3 and j.min_position_margin == pytest.approx(0.1) and j.t_min == pytest.approx(7.0)
     assert j.torque_ratio[1] == pytest.approx(0.5, abs=1e-4) and j.torque_ratio[0] == 0.0
+
+
+def test_joint_margins_use_the_logged_limits_not_the_shipped_robot(log):
+    """A robot with narrower limits than the shipped iiwa14: the margins are the log's robot's."""
+    lim = log.meta["robot_limits"]
+    lim["q_upper"] = [float(x) for x in np.asarray(lim["q_upper"]) - 0.5]
+    lim["tau_max"] = [float(x) for x in 0.5 * np.asarray(lim["tau_max"])]
+    d = RobotDescription.load()
+    log.channels["q"][700, 4] = d.position_upper[4] - 0.2  # inside the shipped limit, 0.3 rad past the logged one
+    log.channels["tau_cmd"][:, 0] = 0.4 * d.effort_limit[0]
+    j = mt.joint_margins(log)
+    assert j.joint == 5 and j.min_position_margin == pytest.approx(-0.3) and j.t_min == pytest.approx(3.5)
+    assert j.torque_ratio[0] == pytest.approx(0.8)
 
 
 def test_flag_counts(log):

@@ -10,7 +10,7 @@ from pliant.geometry.obstacles import Obstacles
 from pliant.robot.kinematics import CapsuleCover, Kinematics
 
 WEIGHTS = np.array([1.0, 1.0, 2.0, 2.0, 2.0, 2.0])
-#: iiwa-like joint velocity limits [rad/s] (spec Sec. 6.3).
+#: iiwa-like joint velocity limits [rad/s] (docs/algorithm.md §2.2).
 VEL_LIMITS = np.array([1.4835, 1.4835, 1.7453, 1.3090, 2.2689, 2.3562, 2.3562])
 
 
@@ -23,7 +23,7 @@ class RandomChain:
     """Joint k (1..7) sits at ``o_k = p_{k-1} + R_{k-1} offset_k`` and turns about ``z_k = R_{k-1} axis_k``.
 
     Capsule on link L (2..7) runs from ``o_L`` to ``o_{L+1}`` (``o_8`` = flange), both fixed in link L,
-    so its point Jacobian has columns ``z_j x (P - o_j)`` for ``j <= L`` (spec Sec. 3).
+    so its point Jacobian has columns ``z_j x (P - o_j)`` for ``j <= L`` (docs/algorithm.md §1.4).
     """
 
     def __init__(self, seed: int) -> None:

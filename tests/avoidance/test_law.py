@@ -1,5 +1,5 @@
 """Eq. (14): B' and A never decrease m, are exactly zero when nothing is near, stay finite at contact;
-the printed law L fails the pincer case of spec Sec. 2.4."""
+the printed law L fails the pincer case of docs/algorithm.md §6.5."""
 
 from __future__ import annotations
 
@@ -106,7 +106,7 @@ def test_finite_at_contact_and_in_penetration(chain: RandomChain, vel_limits: np
 
 
 def _pincer(chain: RandomChain, law: str, vel_limits: np.ndarray):
-    """Two spheres squeezing capsule C4 from opposite sides, 2 mm and 20 mm away (spec Sec. 2.4)."""
+    """Two spheres squeezing capsule C4 from opposite sides, 2 mm and 20 mm away (docs/algorithm.md §6.5)."""
     q = np.array([0.3, -0.6, 0.4, 1.1, -0.2, 0.5, 0.1])
     kin = chain.kin(q)
     caps = kin.capsules

@@ -69,7 +69,7 @@ def test_gradient_matches_fd_and_closed_form() -> None:
         ) / 2e-7
     np.testing.assert_allclose(grad, fd, rtol=1e-6, atol=1e-12)
     assert np.all(grad[d >= 0.38] == 0.0) and np.any(d >= 0.38)
-    # Dominant pair: ∂m/∂d -> N W / w_i (spec Sec. 2.3), here 4 * 10 / 2 = 20.
+    # Dominant pair: ∂m/∂d -> N W / w_i (docs/algorithm.md §6.4), here 4 * 10 / 2 = 20.
     tiny = np.full((6, 4), 0.38)
     tiny[3, 1] = 1e-9
     assert harmonic_metric(tiny, W, d_max=0.38)[1][3, 1] == pytest.approx(20.0, rel=1e-6)

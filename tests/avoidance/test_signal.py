@@ -75,7 +75,7 @@ def test_invalid_rows_are_dropped_counted_and_match_sanitized(chain: RandomChain
 
 
 def test_plane_influence_scales_the_distance(chain: RandomChain, vel_limits: np.ndarray) -> None:
-    """The workbench (influence 0.10 m) is felt below 0.10 m and not above (spec Sec. 11)."""
+    """The workbench (influence 0.10 m) is felt below 0.10 m and not above (docs/algorithm.md §6.2)."""
     q = np.random.default_rng(2).uniform(-1, 1, 7)
     kin = chain.kin(q)
     c = kin.capsules
@@ -194,7 +194,7 @@ def test_params_validation(vel_limits: np.ndarray) -> None:
 
 
 def test_centre_crossing_the_axis_keeps_last_normal(chain: RandomChain, vel_limits: np.ndarray) -> None:
-    """δ -> 0 (spec Sec. 3.1): the field reuses the previous tick's normal, so the push keeps its direction."""
+    """δ -> 0 (docs/algorithm.md §6.1): the field reuses the previous tick's normal, so the push keeps its direction."""
     q = np.array([0.3, -0.6, 0.4, 1.1, -0.2, 0.5, 0.1])
     kin = chain.kin(q)
     c = kin.capsules

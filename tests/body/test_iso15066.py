@@ -1,4 +1,4 @@
-"""ISO/TS 15066 Annex A data (spec safety.md §A1) and the transient energy model."""
+"""ISO/TS 15066 Annex A data (docs/safety.md §1) and the transient energy model."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ from pliant.body import iso15066 as iso
 from pliant.body.iso15066 import BodyRegion
 from pliant.errors import ConfigError, PliantError
 
-# Spec safety.md §A1: Table A.2 (quasi-static, transient force [N]) and Table A.3 (K [N/mm], m_H [kg]).
+# docs/safety.md §1.1: Table A.2 (quasi-static, transient force [N]) and Table A.3 (K [N/mm], m_H [kg]).
 SPEC = {
     "skull_forehead": (130, None, 150, 4.4),
     "face": (65, None, 75, 4.4),
@@ -63,12 +63,12 @@ def test_pressures_in_pascal_spot_check():
 
 def test_energy_model_against_hand_calculation():
     # Chest, iiwa 14 (M = 25.6 kg), no payload: m_R = 12.8, mu = 1/(1/40 + 1/12.8) = 9.6970 kg,
-    # k = 25 000 N/m, F = 280 N -> v = 280 / sqrt(9.6970 * 25000) = 0.56865 m/s (spec table: 0.57).
+    # k = 25 000 N/m, F = 280 N -> v = 280 / sqrt(9.6970 * 25000) = 0.56865 m/s (docs/safety.md §1.2: 0.57).
     mu = 1.0 / (1.0 / 40.0 + 1.0 / 12.8)
     assert iso.reduced_mass("chest", 25.6) == pytest.approx(mu, rel=1e-12)
     assert iso.max_relative_speed("chest", 25.6) == pytest.approx(280.0 / math.sqrt(mu * 25000.0), rel=1e-12)
     assert iso.max_relative_speed("chest", 25.6) == pytest.approx(0.5687, abs=5e-4)
-    # Spec §A1 table (two decimals): transient and quasi-static speeds.
+    # docs/safety.md §1.2 table (two decimals): transient and quasi-static speeds.
     spec = {
         "abdomen": (0.71, 0.35),
         "upper_arm": (1.11, 0.56),
@@ -81,7 +81,7 @@ def test_energy_model_against_hand_calculation():
         assert iso.max_relative_speed(region) == pytest.approx(v_tr, abs=0.006), region
         assert iso.max_relative_speed(region, contact="quasi_static") == pytest.approx(v_qs, abs=0.006), region
     assert iso.max_relative_speed("face", contact="quasi_static") == pytest.approx(0.13, abs=0.006)
-    # A 1 kg payload lowers the speeds by about 3 % (spec).
+    # A 1 kg payload lowers the speeds by about 3 % (docs/safety.md §1.2).
     drop = 1.0 - iso.max_relative_speed("chest", 25.6, 1.0) / iso.max_relative_speed("chest", 25.6)
     assert 0.01 < drop < 0.05
 

@@ -9,7 +9,7 @@ from pliant.body.flags import SafetyFlag
 from pliant.control.fake_driver import FaultInjectingDriver
 from pliant.dmp.params import DMPParams
 from pliant.geometry.obstacles import Obstacles
-from pliant.sim.loop import run_closed_loop
+from pliant.sim.loop import WorldSample, run_closed_loop
 from pliant.sim.scene import PlantOptions
 
 pytestmark = pytest.mark.slow
@@ -24,7 +24,7 @@ def _goal_error(log, goal):
 
 def test_free_motion_tracks_the_demonstration(make_loop, reaching_demo, workbench):
     ctrl, plant = make_loop()
-    log = run_closed_loop(ctrl, plant, 14.0, on_tick=lambda t, p: workbench)
+    log = run_closed_loop(ctrl, plant, 14.0, world=lambda t: WorldSample(workbench))
     t = log["t"]
     demo_p = np.stack([np.interp(t, reaching_demo.t, reaching_demo.position[:, i]) for i in range(3)], axis=1)
     on_time = t <= reaching_demo.duration
@@ -41,7 +41,7 @@ def payload_runs(make_loop, reaching_demo, workbench):
     runs = {}
     for c_e in (BETA_Z, 1.0):
         ctrl, plant = make_loop(PlantOptions(payload_mass=1.0, joint_friction=0.05), DMPParams(c_e=c_e))
-        runs[c_e] = run_closed_loop(ctrl, plant, 16.0, on_tick=lambda t, p: workbench)
+        runs[c_e] = run_closed_loop(ctrl, plant, 16.0, world=lambda t: WorldSample(workbench))
     return runs
 
 
@@ -55,26 +55,17 @@ def test_printed_coupling_leaves_the_predicted_offset(payload_runs, reaching_dem
     assert _goal_error(payload_runs[1.0], reaching_demo.position[-1]) == pytest.approx(predicted, rel=0.10)
 
 
-def test_heavy_payload_stalls_the_dmp_then_arrives(make_loop, reaching_demo, workbench):
-    """2 kg sags ~98 mm > c_sig: the sigmoid slows the DMP about 20x, and the goal is still reached."""
-    ctrl, plant = make_loop(PlantOptions(payload_mass=2.0), control_dt=0.003)
-    log = run_closed_loop(ctrl, plant, 170.0, on_tick=lambda t, p: workbench)
-    slow = log["time_scale"] / ctrl.dmp.tau0
-    ep = np.linalg.norm(log["e_p"], axis=1)
-    assert np.median(slow[ep > 0.07]) > 10.0
-    assert np.all(slow[ep > 0.095] > 10.0)
-    assert _goal_error(log, reaching_demo.position[-1]) <= 1e-3
+# The 2 kg payload (stall and the goal by 2 T) is in test_model_mismatch.py.
 
 
 def test_push_freezes_the_dmp_and_the_task_resumes(make_loop, reaching_demo, workbench):
     ctrl, plant = make_loop()
     force = np.array([0.0, -30.0, 0.0])
 
-    def hook(t, p):
-        p.push_flange(force if 4.0 <= t < 6.0 else np.zeros(3))
-        return workbench
+    def world(t):
+        return WorldSample(workbench, push=force if 4.0 <= t < 6.0 else None)
 
-    log = run_closed_loop(ctrl, plant, 16.0, on_tick=hook)
+    log = run_closed_loop(ctrl, plant, 16.0, world=world)
     t, ep = log["t"], np.linalg.norm(log["e_p"], axis=1)
     slow = log["time_scale"] / ctrl.dmp.tau0
     end_push = np.searchsorted(t, 6.0) - 1
@@ -115,7 +106,7 @@ def test_nan_obstacle_rows_are_dropped_and_counted(make_loop):
         sphere_centers=[[0.5, 0.2, 0.45], [np.nan, 0.0, 0.0], [0.0, np.inf, 0.0]],
         sphere_radii=[0.05, 0.1, 0.1],
     )
-    log = run_closed_loop(ctrl, plant, 0.5, on_tick=lambda t, p: bad)
+    log = run_closed_loop(ctrl, plant, 0.5, world=lambda t: WorldSample(bad))
     assert np.all(np.isfinite(log["tau_cmd"]))
     assert np.all(log["dropped"] == 2)
     assert np.all(log["flags"].astype(int) & SafetyFlag.OBSTACLES_DROPPED)

@@ -27,7 +27,7 @@ def test_torque_within_limits_and_rate(prev, tau):
     layer = SafetyLayer(SafetyParams(), LIMITS, DT)
     layer.limit(np.clip(prev, -LIMITS, LIMITS))
     before = layer.last_tau.copy()
-    out = layer.limit(tau)
+    out = layer.limit(tau).tau
     assert np.all(np.abs(out) <= LIMITS + 1e-12)
     assert np.all(np.abs(out - before) <= 1000.0 * DT + 1e-12)
     inside = (np.abs(tau) <= LIMITS) & (np.abs(tau - before) <= 1000.0 * DT - 1e-9)
@@ -37,9 +37,11 @@ def test_torque_within_limits_and_rate(prev, tau):
 @given(arrays(np.float64, 7, elements=st.sampled_from([np.nan, np.inf, -np.inf, 1.0])))
 def test_non_finite_torque_never_passes(tau):
     layer = SafetyLayer(SafetyParams(), LIMITS, DT)
-    out = layer.limit(tau)
-    assert np.all(np.isfinite(out))
+    shaped = layer.limit(tau)
+    assert np.all(np.isfinite(shaped.tau))
     assert layer.fault == (not np.all(np.isfinite(tau)))
+    assert bool(shaped.flags & SafetyFlag.TORQUE_NONFINITE) == layer.fault
+    assert bool(shaped.flags & SafetyFlag.FAULT) == layer.fault
 
 
 def _state(t, q=None, dq=None):
@@ -49,43 +51,96 @@ def _state(t, q=None, dq=None):
 @pytest.mark.parametrize("field", ["q", "dq", "t"])
 def test_non_finite_state_latches_until_reset(field):
     layer = SafetyLayer(SafetyParams(), LIMITS, DT)
-    assert layer.check_state(_state(0.001))
+    assert layer.check_state(_state(0.001)).state is not None
     bad = np.zeros(7)
     bad[2] = np.nan
     state = {"q": _state(0.002, q=bad), "dq": _state(0.002, dq=bad), "t": _state(np.nan)}[field]
-    assert not layer.check_state(state)
-    assert layer.fault and layer.flags & SafetyFlag.STATE_NONFINITE
-    for k in range(3, 50):  # good states afterwards do not clear the latch
-        assert not layer.check_state(_state(k * DT))
-        assert layer.flags & SafetyFlag.FAULT
+    verdict = layer.check_state(state)
+    assert verdict.state is None and verdict.measured is None
+    assert layer.fault and verdict.flags & SafetyFlag.STATE_NONFINITE and verdict.flags & SafetyFlag.FAULT
+    assert verdict.t == (0.001 if field == "t" else 0.002)  # a NaN time stamp reports the last accepted one
+    for k in range(3, 50):  # good states afterwards do not clear the latch, but are sound for the hold
+        verdict = layer.check_state(_state(k * DT))
+        assert verdict.state is None and verdict.measured is not None
+        assert verdict.flags & SafetyFlag.FAULT
     layer.reset()
-    assert layer.check_state(_state(1.0)) and not layer.fault
+    assert layer.check_state(_state(1.0)).state is not None and not layer.fault
 
 
 def test_missed_cycles_latch_after_the_configured_count():
     layer = SafetyLayer(SafetyParams(max_missed_cycles=5), LIMITS, DT)
-    assert layer.check_state(_state(0.001))
+    assert layer.check_state(_state(0.001)).state is not None
     for _ in range(4):
-        assert not layer.check_state(None)
+        verdict = layer.check_state(None)
+        assert verdict.state is None and verdict.flags == SafetyFlag.PACKET_LOST
     assert not layer.fault
-    assert layer.check_state(_state(0.002))  # a good packet resets the count
+    assert layer.check_state(_state(0.002)).state is not None  # a good packet resets the count
     for _ in range(4):
-        layer.check_state(_state(0.002))  # repeated time stamp
+        verdict = layer.check_state(_state(0.002))  # repeated time stamp: no control, but sound for the hold
+        assert verdict.state is None and verdict.measured is not None
+        assert verdict.flags == SafetyFlag.TIMESTAMP_STALE
     assert not layer.fault
-    layer.check_state(None)
+    verdict = layer.check_state(None)
     assert layer.fault and "missed cycles" in layer.fault_reason
+    assert verdict.flags == SafetyFlag.PACKET_LOST | SafetyFlag.FAULT
 
 
 def test_stale_obstacles_grow_and_pause():
     layer = SafetyLayer(SafetyParams(obstacle_speed_bound=2.0, stale_timeout=0.5), LIMITS, DT)
     obs = Obstacles(sphere_centers=[[0.5, 0, 0.5]], sphere_radii=[0.1], timestamp=1.0)
-    fresh, pause = layer.filter_obstacles(obs, 1.0)
-    assert fresh.sphere_radii[0] == 0.1 and not pause
-    stale, pause = layer.filter_obstacles(obs, 1.1)
+    fresh, pause, flags = layer.filter_obstacles(obs, 1.0)
+    assert fresh.sphere_radii[0] == 0.1 and not pause and flags == 0
+    stale, pause, flags = layer.filter_obstacles(obs, 1.1)
     assert stale.sphere_radii[0] == pytest.approx(0.1 + 2.0 * 0.1) and not pause
-    _, pause = layer.filter_obstacles(obs, 1.6)
-    assert pause and layer.flags & SafetyFlag.DMP_PAUSED
-    assert layer.filter_obstacles(Obstacles(sphere_centers=[[0, 0, 1]], sphere_radii=[0.1]), 9.0)[1] is False
+    assert flags == SafetyFlag.OBSTACLES_STALE
+    _, pause, flags = layer.filter_obstacles(obs, 1.6)
+    assert pause and flags == SafetyFlag.OBSTACLES_STALE | SafetyFlag.DMP_PAUSED
+    assert layer.filter_obstacles(Obstacles(sphere_centers=[[0, 0, 1]], sphere_radii=[0.1]), 9.0).pause is False
+
+
+def test_a_time_stamp_from_the_future_ages_from_its_arrival():
+    """A reused observation stamped later than it arrived must still age (else it would never go stale)."""
+    layer = SafetyLayer(SafetyParams(obstacle_speed_bound=2.0, stale_timeout=0.5), LIMITS, DT)
+    obs = Obstacles(sphere_centers=[[0.5, 0, 0.5]], sphere_radii=[0.1], timestamp=1e6)
+    view = layer.filter_obstacles(obs, 1.6, received=1.0)
+    assert view.pause and view.obstacles.sphere_radii[0] == pytest.approx(0.1 + 2.0 * 0.6)
+
+
+@pytest.mark.parametrize(
+    ("obstacles", "why"),
+    [
+        ({"sphere_centers": [[0.5, 0, 0.5]]}, "not an Obstacles"),
+        ([[0.5, 0, 0.5]], "not an Obstacles"),
+        ("spheres", "not an Obstacles"),
+        (3, "not an Obstacles"),
+        (Obstacles(timestamp=float("nan")), "time stamp"),
+        (Obstacles(timestamp=float("inf")), "time stamp"),
+        (Obstacles(timestamp="1.0"), "time stamp"),  # type: ignore[arg-type]
+        (Obstacles(timestamp=True), "time stamp"),
+        (Obstacles(capsule_A=[[1e200, 0, 0]], capsule_B=[[0, 0, 0]], capsule_radii=[0.1]), "physical bound"),
+        (Obstacles(sphere_centers=[[0, 0, 1.0]], sphere_radii=[1e4]), "physical bound"),
+        (Obstacles(sphere_centers=[[0, 0, 1.0]], sphere_radii=[0.1], sphere_velocities=[[0, 2e3, 0]]), "bound"),
+        (Obstacles.trusted(*([np.zeros(3)] * 9), None), "malformed"),  # type: ignore[arg-type]
+        (Obstacles.trusted(*([np.zeros((2, 3))] * 9), None), "malformed"),  # type: ignore[arg-type]
+    ],
+)
+def test_bad_observations_are_rejected_with_a_reason(obstacles, why):
+    layer = SafetyLayer(SafetyParams(), LIMITS, DT)
+    assert why in layer.check_obstacles(obstacles)
+
+
+@pytest.mark.parametrize(
+    "obstacles",
+    [
+        Obstacles(),
+        Obstacles.workbench(),
+        Obstacles(sphere_centers=[[0, 0, 999.0], [np.nan, 0, 0]], sphere_radii=[0.1, -1.0], timestamp=3),
+        Obstacles(capsule_A=[[np.inf, 0, 0]], capsule_B=[[0, 0, 0]], capsule_radii=[0.1], timestamp=np.float64(2)),
+    ],
+)
+def test_plausible_observations_are_accepted(obstacles):
+    """Finite values within 1e3 m pass; NaN/inf rows are left to the avoidance kernel, which drops them."""
+    assert SafetyLayer(SafetyParams(), LIMITS, DT).check_obstacles(obstacles) == ""
 
 
 def test_hold_torque_is_gravity_plus_damping():
@@ -93,6 +148,19 @@ def test_hold_torque_is_gravity_plus_damping():
     g = np.arange(7.0)
     np.testing.assert_allclose(layer.hold_torque(g, np.ones(7)), g - 5.0)
     np.testing.assert_allclose(layer.hold_torque(g, np.full(7, np.nan)), g)
+
+
+def test_hold_repeats_the_last_command_until_faulted_and_is_rate_limited():
+    layer = SafetyLayer(SafetyParams(hold_damping=5.0), LIMITS, DT)
+    g = np.full(7, 10.0)
+    first = layer.limit(np.full(7, 20.0)).tau.copy()
+    np.testing.assert_array_equal(layer.hold(g, np.ones(7)).tau, first)  # a missed cycle: the last command again
+    layer.latch("test")
+    for _ in range(30):
+        before = layer.last_tau.copy()
+        shaped = layer.hold(g, np.ones(7))
+        assert np.abs(shaped.tau - before).max() <= layer.max_step + 1e-12
+    np.testing.assert_allclose(shaped.tau, g - 5.0)  # converged to g - D dq at 1 Nm per tick
 
 
 class _Robot:
@@ -128,6 +196,8 @@ def test_fake_driver_injects_each_fault():
         ({"stale_timeout": 0}, "stale_timeout"),
         ({"max_missed_cycles": 0}, "max_missed_cycles"),
         ({"hold_damping": np.nan}, "hold_damping"),
+        ({"obstacle_bound": np.inf}, "obstacle_bound"),
+        ({"obstacle_bound": 0.0}, "obstacle_bound"),
     ],
 )
 def test_bad_safety_params_raise(kwargs, match):

@@ -6,7 +6,16 @@ import math
 
 import numpy as np
 
-from pliant.dmp.basis import basis, forcing, kernel_centres, kernel_widths, lwr_weights, ridge_weights
+from pliant.dmp.basis import (
+    SAMPLES_PER_KERNEL,
+    basis,
+    densify_target,
+    forcing,
+    kernel_centres,
+    kernel_widths,
+    lwr_weights,
+    ridge_weights,
+)
 
 
 def test_centres_are_the_phase_at_uniform_times() -> None:
@@ -41,3 +50,14 @@ def test_regressions_reproduce_a_smooth_target() -> None:
         err = forcing(x, w, c, h) - f
         # Relative RMS error of the fit (the target scale is ~35).
         assert np.sqrt(np.mean(err**2)) / np.sqrt(np.mean(f**2)) < 2e-2
+
+
+def test_sparse_targets_are_resampled_and_dense_ones_kept() -> None:
+    t = np.linspace(0.0, 2.0, 21)
+    f = np.column_stack((t**3, np.sin(t)))
+    tt, ff = densify_target(t, f, 80)
+    assert len(tt) == SAMPLES_PER_KERNEL * 80 and tt[0] == 0.0 and tt[-1] == 2.0
+    assert np.allclose(ff[:, 0], tt**3, atol=1e-3)  # a cubic spline through a cubic (not-a-knot ends)
+    dense = np.linspace(0.0, 2.0, SAMPLES_PER_KERNEL * 80)
+    td, fd = densify_target(dense, dense[:, None], 80)
+    assert td is dense and fd.shape == (len(dense), 1)

@@ -65,11 +65,82 @@ def test_io_errors(tmp_path: Path) -> None:
     with pytest.raises(DemonstrationError, match="cannot read"):
         Demonstration.from_csv(tmp_path / "missing.csv")
     (tmp_path / "bad.csv").write_text("t,px,py\n0,1,2\n")
-    with pytest.raises(DemonstrationError, match="missing"):
+    with pytest.raises(DemonstrationError, match="no column for"):
         Demonstration.from_csv(tmp_path / "bad.csv")
     np.savez(tmp_path / "bad.npz", t=T)
     with pytest.raises(DemonstrationError, match="missing"):
         Demonstration.from_npz(tmp_path / "bad.npz")
+
+
+def _write(path: Path, header: str, rows: np.ndarray) -> Path:
+    np.savetxt(path, rows, delimiter=",", header=header, comments="", fmt="%.17g")
+    return path
+
+
+_Q_GOAL = np.array([0.8, 0.2, -0.3, 0.4]) / np.linalg.norm([0.8, 0.2, -0.3, 0.4])
+_ROWS_DEMO = min_jerk_demo([0, 0, 0], [0.3, 0.1, 0.2], q_goal=_Q_GOAL, duration=1.0, dt=0.05)
+
+
+def _columns(order: str) -> np.ndarray:
+    """Data columns in the order ``order`` (t, x/y/z position, w/x/y/z prefixed by q for the quaternion)."""
+    d = _ROWS_DEMO
+    col = {"t": d.t} | {a: d.position[:, i] for i, a in enumerate("xyz")}
+    col |= {"q" + c: d.quaternion[:, i] for i, c in enumerate("wxyz")}
+    return np.column_stack([col[k] for k in order.split()])
+
+
+@pytest.mark.parametrize(
+    ("header", "order"),
+    [
+        ("t,px,py,pz,qw,qx,qy,qz", "t x y z qw qx qy qz"),
+        ("t,x,y,z,qw,qx,qy,qz", "t x y z qw qx qy qz"),
+        ("time,x,y,z,qx,qy,qz,qw", "t x y z qx qy qz qw"),
+        ("timestamp,pos_x,pos_y,pos_z,quat_x,quat_y,quat_z,quat_w", "t x y z qx qy qz qw"),
+        (
+            "# Time [s],Position X [m],Position Y [m],Position Z [m],Orientation.W,Orientation.X,Orientation.Y,"
+            "Orientation.Z",
+            "t x y z qw qx qy qz",
+        ),
+        ("qz,t,qy,z,qx,y,qw,x", "qz t qy z qx y qw x"),
+    ],
+)
+def test_csv_accepts_common_headers(tmp_path: Path, header: str, order: str) -> None:
+    back = Demonstration.from_csv(_write(tmp_path / "d.csv", header, _columns(order)))
+    assert np.array_equal(back.t, _ROWS_DEMO.t)
+    assert np.array_equal(back.position, _ROWS_DEMO.position)
+    assert np.allclose(back.quaternion, _ROWS_DEMO.quaternion, atol=1e-15)  # wxyz whatever the column order
+
+
+def test_csv_column_mapping_and_headerless_files(tmp_path: Path) -> None:
+    d = _ROWS_DEMO
+    rows = _columns("t x y z qx qy qz qw")
+    path = _write(tmp_path / "m.csv", "stamp_ns,a,b,c,i,j,k,r", rows)
+    cols = {"t": "stamp_ns", "px": "a", "py": "b", "pz": "c", "qx": "i", "qy": "j", "qz": "k", "qw": "r"}
+    back = Demonstration.from_csv(path, columns=cols)
+    assert np.array_equal(back.position, d.position) and np.allclose(back.quaternion, d.quaternion, atol=1e-15)
+    # A mapping overrides the header for the keys it names; indices address columns.
+    bare = tmp_path / "bare.csv"
+    np.savetxt(bare, rows, delimiter=",", fmt="%.17g")
+    idx = {"t": 0, "px": 1, "py": 2, "pz": 3, "qx": 4, "qy": 5, "qz": 6, "qw": 7}
+    assert np.array_equal(Demonstration.from_csv(bare, columns=idx).position, d.position)
+    with pytest.raises(DemonstrationError, match="no header row"):
+        Demonstration.from_csv(bare)
+
+
+@pytest.mark.parametrize(
+    ("header", "columns", "match"),
+    [
+        ("t,x,y,z,a,b,c,d", None, r"no column for \['qw', 'qx', 'qy', 'qz'\].*Accepted names: time: t \| time"),
+        ("t,x,y,z,px,qw,qx,qy", None, "all read as 'px'"),
+        ("t,x,y,z,qw,qx,qy,qz", {"speed": "x"}, "unknown keys"),
+        ("t,x,y,z,qw,qx,qy,qz", {"px": "nope"}, "no such column"),
+        ("t,x,y,z,qw,qx,qy,qz", {"px": 8}, "index in"),
+    ],
+)
+def test_csv_bad_headers_list_the_accepted_names(tmp_path: Path, header: str, columns: dict | None, match: str) -> None:
+    rows = _columns("t x y z qw qx qy qz")
+    with pytest.raises(DemonstrationError, match=match):
+        Demonstration.from_csv(_write(tmp_path / "b.csv", header, rows), columns=columns)
 
 
 def test_smoothed_differentiation_accuracy() -> None:

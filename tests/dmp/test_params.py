@@ -16,12 +16,14 @@ def test_table_one_defaults() -> None:
     assert p.alpha_x == pytest.approx(math.log(100.0), rel=1e-15)
     assert p.c_e_value == 7.5  # spec §11: c_e = β_z
     assert p.k_v_value(10.0) == 10.0  # spec §11: k_v = τ0
-    assert p.scaling == "rot-wb" and p.obstacle_q == "literal" and p.regression == "lwr"
+    assert p.scaling == "rot-wb" and p.obstacle_q == "literal" and p.regression == "ridge"
+    assert p.sigmoid_normalized  # τ = τ0 at zero error: a demonstration is reproduced at its own speed
 
 
 def test_paper_literal_switch() -> None:
     p = DMPParams.paper_literal()
     assert p.c_e_value == 1.0 and p.k_v_value(10.0) == 1.0 and p.obstacle_q == "literal"
+    assert p.regression == "lwr" and not p.sigmoid_normalized
 
 
 @pytest.mark.parametrize(

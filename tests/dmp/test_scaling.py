@@ -65,6 +65,9 @@ def test_rot_wb_axis_is_closest_to_the_workbench_normal(n_d: np.ndarray, n: np.n
     if np.linalg.norm(best) < 1e-6:
         return
     best /= np.linalg.norm(best)
+    if np.linalg.norm(n_d - (best @ n_d) * best) < 1e-6:  # n_d along that axis: the documented rot-min fallback
+        np.testing.assert_allclose(r, rotation_between(n_d, n, "rot-min"), atol=1e-12)
+        return
     assert abs(abs(k @ best) - 1) < 1e-8
 
 

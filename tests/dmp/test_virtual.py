@@ -29,7 +29,7 @@ def _rms(a: np.ndarray) -> float:
 
 
 def test_reproduction_with_80_kernels(demo: Demonstration) -> None:
-    for params in (DMPParams(), DMPParams(regression="ridge")):
+    for params in (DMPParams(), DMPParams(regression="lwr")):
         dmp = VirtualDMP.learn(demo, params)
         r = dmp.rollout(len(demo.t) - 1, 1e-3)
         pos_rms = _rms(r["y"] - demo.position)
@@ -154,7 +154,7 @@ def _numpy_step(state: dict, dmp: VirtualDMP, dt: float, e_p: np.ndarray, v: np.
     c = kernel_centres(p.n_kernels, p.alpha_x)
     h = kernel_widths(c)
     wp, wq = dmp.weights
-    tau = time_scale(float(np.linalg.norm(e_p)), dmp.tau0, p.a_sig, p.c_sig, False)
+    tau = time_scale(float(np.linalg.norm(e_p)), dmp.tau0, p.a_sig, p.c_sig, p.sigmoid_normalized)
     fp = forcing(np.array([state["x"]]), wp, c, h)[0]
     fq = forcing(np.array([state["x"]]), wq, c, h)[0]
     kv = p.k_v_value(dmp.tau0)

@@ -1,4 +1,4 @@
-"""Quaternion conventions of spec §0: log/exp, errors, rotation matrices, J_r, J_r⁻¹, J̇_r."""
+"""Quaternion conventions of docs/algorithm.md §1.2-1.3: log/exp, errors, rotation matrices, J_r, J_r⁻¹, J̇_r."""
 
 from __future__ import annotations
 
@@ -118,7 +118,7 @@ def test_coefficients_are_continuous_at_the_series_switches() -> None:
 
 @pytest.mark.parametrize("scale", [1e-7, 3e-3, 0.5, 2.5])
 def test_jr_maps_minus_edot_to_angular_velocity(scale: float) -> None:
-    """For Q(t) = exp(−½ e(t)) ⊗ Q_g, ω = −J_r(e) ė (spec §4.4); checked against Q̇ = ½ [0, ω] ⊗ Q."""
+    """For Q(t) = exp(−½ e(t)) ⊗ Q_g, ω = −J_r(e) ė (docs/algorithm.md §1.3); checked against Q̇ = ½ [0, ω] ⊗ Q."""
     qg = _rand_quats(1)[0]
     e0, de = scale * np.array([0.6, -0.3, 0.7]), np.array([0.4, 0.5, -0.2])
     h = 1e-6

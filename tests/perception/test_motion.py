@@ -78,7 +78,7 @@ def test_sinusoid_passes_through_a_and_b():
 
 
 def test_sinusoid_centered_is_the_feasibility_form():
-    # feasibility.md §1 sphere 1: c(t) = P - a u cos(2 pi f t), a = 0.5 m, u = -z, f = 1/(4*3.3) Hz.
+    # S1's sphere 1 (docs/algorithm.md §8.2): c(t) = P - a u cos(2 pi f t), a = 0.5 m, u = -z, f = 1/(4*3.3) Hz.
     P, a, u, f = np.array([0.585, 0.091, 0.448]), 0.5, np.array([0.0, 0.0, -1.0]), 1.0 / (4 * 3.3)
     m = Sinusoid.centered(P, a, u, f)
     for t in (0.0, 1.3, 3.3, 5.0):

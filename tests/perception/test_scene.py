@@ -18,7 +18,7 @@ FAR = (5.0, 5.0, 5.0)
 
 
 def s1_tracks():
-    """feasibility.md §1 S1: c_k(t) = P_k - a u_k cos(2 pi f_k t), a = 0.5 m, parked far away at 7 s."""
+    """S1 (docs/algorithm.md §8.2): c_k(t) = P_k - a u_k cos(2 pi f_k t), a = 0.5 m, parked far away at 7 s."""
     rows = [
         ((0.585, 0.091, 0.448), (0, 0, -1), 0.10, 1 / (4 * 3.3)),
         ((0.534, 0.223, 0.459), (0, 0, 1), 0.09, 0.05),
@@ -40,7 +40,7 @@ def test_s1_spheres_cross_the_nominal_flange_points_then_park():
     P = {"s1": (0.585, 0.091, 0.448), "s2": (0.534, 0.223, 0.459), "s3": (0.494, 0.328, 0.446)}
     for name, (t, f) in t_c.items():
         c = scene.truth(t).sphere_centers[scene.sphere_index(name)]
-        # |c(t_c) - P| = a |cos(2 pi f t_c)|: 0 for s1 and s2, 6.3 mm for s3 (t_c is rounded in the spec).
+        # |c(t_c) - P| = a |cos(2 pi f t_c)|: 0 for s1 and s2, 6.3 mm for s3 (t_c is rounded to 0.1 s).
         assert np.linalg.norm(c - P[name]) == pytest.approx(0.5 * abs(math.cos(2 * math.pi * f * t)), abs=1e-12)
     assert np.linalg.norm(scene.truth(6.3).sphere_centers[2] - P["s3"]) < 0.007
     after = scene.truth(7.5)

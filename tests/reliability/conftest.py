@@ -1,4 +1,4 @@
-"""Fixtures of the reliability suite (safety.md §A7): the feasibility study's reaching task."""
+"""Fixtures of the reliability suite (docs/safety.md §3): the feasibility study's reaching task."""
 
 from __future__ import annotations
 

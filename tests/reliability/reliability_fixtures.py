@@ -1,4 +1,4 @@
-"""Helpers shared by the reliability tests (safety.md §A7): loop building, limits, independent geometry."""
+"""Helpers shared by the reliability tests (docs/safety.md §3): loop building, limits, independent geometry."""
 
 from __future__ import annotations
 

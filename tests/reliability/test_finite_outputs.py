@@ -1,4 +1,4 @@
-"""§A7 #1: finite outputs under NaN/Inf/1e308 in the robot state, the obstacles and the goal.
+"""Catalogue #1 (docs/safety.md §3): finite outputs under NaN/Inf/1e308 in the robot state, the obstacles and the goal.
 
 One controller (no plant needed) is reset at the reaching task's start before every example, stepped once
 with a good state, then once with the corrupted input. Reset makes every example start from the same state.
@@ -81,6 +81,7 @@ def test_nonfinite_state_holds_with_gravity_and_damping(ctrl, robot, field, join
     dq_good = np.full(7, 0.01)
     hold = g_good - ctrl.safety.params.hold_damping * dq_good
     step = RATE_LIMIT * DT
+    assert ctrl.safety.max_step == step
     for k in range(ticks_after):
         prev, out = out, ctrl.step(_state((3 + k) * DT, dq=dq_good), _good_obstacles())
         _check_torque(ctrl, out, prev)
@@ -143,8 +144,10 @@ def test_bad_obstacle_rows_are_dropped_counted_and_ignored(ctrl, field, n_bad, c
 
 @pytest.mark.parametrize("value", [1e308, -1e308])
 @pytest.mark.parametrize("where", ["center", "radius_big"])
-def test_huge_obstacle_values_stay_finite(ctrl, value, where):
-    """A centre at ±1e308 m is far (q̇_obs = 0); a 1e308 m radius engulfs the arm: contact, still finite."""
+def test_huge_obstacle_values_stay_finite(ctrl, robot, value, where):
+    """A centre at ±1e308 m or a 1e308 m radius: the controller rejects the observation as a whole (beyond the
+    1e3 m bound) and keeps the good one; the avoidance field itself stays finite on it: a far centre gives
+    q̇_obs = 0, a radius that engulfs the arm gives contact."""
     prev = _start(ctrl)
     if where == "center":
         obs = _good_obstacles([[value, 0.0, 0.0]], [0.05])
@@ -152,8 +155,11 @@ def test_huge_obstacle_values_stay_finite(ctrl, value, where):
         obs = _good_obstacles([GOOD_CENTER], [abs(value)])
     out = ctrl.step(_state(2 * DT), obs)
     _check_torque(ctrl, out, prev)
-    sig = out.avoidance
-    assert sig is not None and sig.dropped == 0
+    assert out.flags & SafetyFlag.OBSTACLES_DROPPED and not out.faulted and out.obstacles_rejected == 1
+    assert out.avoidance is not None and out.avoidance.d_min > 0.0  # the good sphere, not the engulfing one
+    assert ctrl.avoidance is not None
+    sig = ctrl.avoidance.evaluate(robot.update(Q_START, np.zeros(7)), obs)
+    assert sig.dropped == 0
     assert np.all(np.isfinite(sig.dq_obs)) and np.isfinite(sig.m)
     if where == "radius_big":
         assert sig.contact and sig.d_min < -1e307
@@ -185,25 +191,33 @@ def test_hold_after_huge_q_uses_gravity_of_the_last_sane_pose(ctrl, robot):
     np.testing.assert_allclose(out.tau_cmd, g_good, atol=1e-6)  # measured: 42.3 Nm off on A2 and A4
 
 
+def _goal_ctrl(robot, reach_demo, coord, value):
+    """A controller whose moving goal is the demonstrated one at reset and has ``goal[coord] = value`` after."""
+    dmp = VirtualDMP.learn(reach_demo, DMPParams())
+    good = dmp.goal_p.copy()
+    bad = good.copy()
+    bad[coord] = value
+    goal = lambda t: (good, np.zeros(3)) if t < 1.5 * DT else (bad, np.zeros(3))  # noqa: E731
+    return Controller(robot, dmp, avoidance=AvoidanceParams(), dt=DT, goals=[goal])
+
+
 @pytest.mark.parametrize("value", [1e308, -1e308])
-def test_huge_goal_latches_without_exception(ctrl, value):
+def test_huge_goal_latches_without_exception(robot, reach_demo, value):
     """A ±1e308 goal: no exception; the next tick's torque overflows and latches; tau stays finite."""
+    ctrl = _goal_ctrl(robot, reach_demo, 0, value)
     prev = _start(ctrl)
-    goal = ctrl.dmp.goal_p.copy()
-    goal[0] = value
     for k in range(2, 20):
-        out = ctrl.step(_state(k * DT), _good_obstacles(), goal_p=goal)
+        out = ctrl.step(_state(k * DT), _good_obstacles())
         _check_torque(ctrl, out, prev)
         prev = out
     assert out.faulted
 
 
 @pytest.mark.parametrize("value", NONFINITE)
-def test_nonfinite_goal_does_not_raise(ctrl, value):
+def test_nonfinite_goal_does_not_raise(robot, reach_demo, value):
     """A NaN/inf goal latches a fault (GOAL_NONFINITE) instead of raising out of the control step."""
+    ctrl = _goal_ctrl(robot, reach_demo, 1, value)
     prev = _start(ctrl)
-    goal = ctrl.dmp.goal_p.copy()
-    goal[1] = value
-    out = ctrl.step(_state(2 * DT), _good_obstacles(), goal_p=goal)
+    out = ctrl.step(_state(2 * DT), _good_obstacles())
     _check_torque(ctrl, out, prev)
     assert out.faulted and out.flags & SafetyFlag.GOAL_NONFINITE

@@ -1,4 +1,4 @@
-"""§A7 #2 (degenerate geometry in closed loop) and #4 (far field: the signal vanishes exactly)."""
+"""Catalogue #2 (degenerate geometry in closed loop) and #4 (far field: the signal vanishes), docs/safety.md §3."""
 
 from __future__ import annotations
 

@@ -1,5 +1,5 @@
 """Malformed (not merely non-finite) input to the control step: odd types and shapes, failing goal callables,
-missing obstacle messages, and callers that edit the outputs (safety.md A7)."""
+missing obstacle messages, and callers that edit the outputs (catalogue #1, docs/safety.md §3)."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from types import SimpleNamespace
 
 import numpy as np
 import pytest
-from reliability_fixtures import Q_START, sphere
+from reliability_fixtures import Q_START, point_segment_distance, sphere
 
 from pliant.avoidance.params import AvoidanceParams
 from pliant.body.flags import SafetyFlag
@@ -19,6 +19,8 @@ from pliant.dmp.params import DMPParams
 from pliant.dmp.synthetic import min_jerk_demo
 from pliant.dmp.virtual import VirtualDMP
 from pliant.errors import ConfigError
+from pliant.geometry.obstacles import Obstacles
+from pliant.geometry.segment import point_segment_t, segment_segment_st
 
 DT = 0.001
 #: A sphere near the forearm (0.1 m from C5/C6), time-stamped so that the stale policy can act on it.
@@ -96,10 +98,45 @@ def test_a_duck_typed_driver_state_is_accepted(ctrl):
     assert not out.faulted
 
 
-@pytest.mark.parametrize("goal", [["a", "b", "c"], [1j, 0, 0], [[0.5], [0.1], [0.4]]])
-def test_a_malformed_goal_argument_latches(ctrl, goal):
-    out = ctrl.step(_state(0.001), goal_p=goal)  # type: ignore[arg-type]
+def _goes_bad(bad_goal, bad_velocity=(0.0, 0.0, 0.0), good=(0.5, 0.1, 0.4)):
+    """A moving goal that is sound at reset (t <= 0) and returns ``bad_goal, bad_velocity`` afterwards."""
+
+    def goal(t):
+        if t <= 0.0:
+            return np.array(good), np.zeros(3)
+        return bad_goal, bad_velocity
+
+    return goal
+
+
+@pytest.mark.parametrize("goal", [["a", "b", "c"], [1j, 0, 0], [[0.5], [0.1], [0.4]], None, "abc"])
+def test_a_malformed_goal_latches(robot, reach_demo, goal):
+    c = _controller(robot, reach_demo, goals=[_goes_bad(goal)])
+    c.reset(_state(0.0))
+    out = c.step(_state(0.001))
     assert out.faulted and out.flags & SafetyFlag.GOAL_NONFINITE
+    assert np.all(np.isfinite(out.tau_cmd))
+
+
+def test_a_malformed_fixed_goal_is_a_config_error(robot, reach_demo):
+    with pytest.raises(ConfigError, match="goals\\[0\\]"):
+        _controller(robot, reach_demo, goals=[[0.5, 0.1]])
+
+
+def test_the_moving_goal_enters_through_the_goals_door(robot, reach_demo):
+    """A goal callable is evaluated inside every tick at the state's time, and the output reports it."""
+    calls = []
+
+    def goal(t):
+        calls.append(t)
+        return np.array([0.5, 0.1 + 0.01 * t, 0.4]), np.array([0.0, 0.01, 0.0])
+
+    c = _controller(robot, reach_demo, goals=[goal])
+    c.reset(_state(0.0))
+    out = c.step(_state(0.002))
+    assert calls == [0.0, 0.002]
+    np.testing.assert_allclose(out.goal, [0.5, 0.10002, 0.4])
+    assert not out.faulted
 
 
 def test_hold_compensates_gravity_at_the_current_configuration(ctrl, robot):
@@ -150,9 +187,9 @@ def _raise(t):
 )
 def test_a_failing_goal_callable_latches_instead_of_raising(robot, reach_demo, goal):
     """A moving-goal callable that raises or returns the wrong shapes: a latched fault, never an exception."""
-    c = _controller(robot, reach_demo)
-    c.reset(_state(0.0))
-    c.goals = [goal]  # the callable goes bad after a good start
+    good = (np.array([0.5, 0.1, 0.4]), np.zeros(3))
+    c = _controller(robot, reach_demo, goals=[lambda t: good if t <= 0.0 else goal(t)])
+    c.reset(_state(0.0))  # the callable goes bad after a good start
     out = c.step(_state(0.001))
     assert out.faulted and out.flags & SafetyFlag.GOAL_NONFINITE
     assert np.all(np.isfinite(out.tau_cmd))
@@ -170,7 +207,7 @@ def test_a_singular_ideal_mode_solve_latches(robot, reach_demo, monkeypatch):
     monkeypatch.setattr(c.impedance, "torque", singular)
     out = c.step(_state(0.002))
     assert out.faulted and "impedance solve failed" in c.safety.fault_reason
-    assert np.all(np.abs(out.tau_cmd - good.tau_cmd) <= 1.0 + 1e-9)  # the rate limit still applies
+    assert np.all(np.abs(out.tau_cmd - good.tau_cmd) <= c.safety.max_step + 1e-9)  # the rate limit still applies
 
 
 def test_a_failing_goal_of_the_next_movement_latches(robot):
@@ -204,3 +241,81 @@ def test_outputs_are_read_only_so_callers_cannot_corrupt_the_next_tick(ctrl):
     for name in ("tau_cmd", "tau_gravity", "tau_task", "tau_null", "e_p", "Q"):
         with pytest.raises(ValueError):
             getattr(held, name)[0] = 1.0
+
+
+# -- item 8: malformed obstacle observations (docs/algorithm.md §7.3) ---------------------------------------
+#: A capsule whose axis is the line y = 0.2, z = 0.45 (it passes 3 cm from the arm) with endpoints at +-1e200 m.
+#: Its squared length overflows: before the fix it gave NaN in dm/dq and latched a "non-finite torque" fault.
+HUGE_CAPSULE = Obstacles(capsule_A=[[-1e200, 0.2, 0.45]], capsule_B=[[1e200, 0.2, 0.45]], capsule_radii=[0.05])
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        {"sphere_centers": [[0.5, 0.2, 0.45]], "sphere_radii": [0.05]},
+        [[0.5, 0.2, 0.45]],
+        "sphere",
+        3,
+        Obstacles(sphere_centers=[[0.5, 0.2, 0.45]], sphere_radii=[0.05], timestamp=float("nan")),
+        Obstacles(sphere_centers=[[0.5, 0.2, 0.45]], sphere_radii=[0.05], timestamp=float("-inf")),
+        Obstacles(sphere_centers=[[0.5, 0.2, 0.45]], sphere_radii=[0.05], timestamp="0.001"),  # type: ignore[arg-type]
+        Obstacles(sphere_centers=[[0.5, 0.2, 0.45]], sphere_radii=[0.05], timestamp=1j),  # type: ignore[arg-type]
+        HUGE_CAPSULE,
+        Obstacles(capsule_A=[[1e200, 0, 0]], capsule_B=[[1e200, 1e200, 0]], capsule_radii=[0.05]),
+        Obstacles(sphere_centers=[[1e308, 0.2, 0.45]], sphere_radii=[0.05]),
+        Obstacles.trusted(*([np.zeros(3)] * 9), None),  # type: ignore[arg-type]
+    ],
+    ids=[
+        "dict", "list", "str", "int", "nan-stamp", "inf-stamp", "str-stamp", "complex-stamp", "huge-capsule",
+        "huge-capsule-far", "huge-sphere", "trusted-garbage",
+    ],
+)  # fmt: skip
+def test_a_bad_observation_is_rejected_not_stored_and_never_faults(ctrl, bad):
+    """Rejected as a whole: counted, flagged OBSTACLES_DROPPED, the previous observation stays in force, no fault,
+    and a later ``step(state, None)`` neither raises nor sees the bad observation."""
+    good = sphere(CENTER, 0.05, timestamp=0.001)
+    first = ctrl.step(_state(0.001), good)
+    assert first.obstacles_rejected == 0 and not first.flags & SafetyFlag.OBSTACLES_DROPPED
+    out = ctrl.step(_state(0.002), bad)  # type: ignore[arg-type]
+    assert out.flags & SafetyFlag.OBSTACLES_DROPPED
+    assert not out.faulted and not out.flags & SafetyFlag.TORQUE_NONFINITE
+    assert out.obstacles_rejected == 1 and ctrl.obstacles_rejected == 1
+    assert np.all(np.isfinite(out.tau_cmd))
+    assert out.avoidance is not None and out.avoidance.closest[1] == "sphere"  # the good sphere, 1 ms older
+    assert out.avoidance.d_min == pytest.approx(first.avoidance.d_min - 2.0 * 0.001, abs=1e-4)
+    later = ctrl.step(_state(0.003), None)
+    assert not later.faulted and later.obstacles_rejected == 1
+    assert later.avoidance is not None and later.avoidance.closest[1] == "sphere"
+    assert np.all(np.isfinite(later.tau_cmd))
+
+
+def test_a_bad_observation_before_any_good_one_leaves_the_cell_empty(ctrl):
+    out = ctrl.step(_state(0.001), HUGE_CAPSULE)
+    assert out.flags & SafetyFlag.OBSTACLES_DROPPED and not out.faulted
+    assert out.avoidance is not None and out.avoidance.closest == (-1, "none", -1)
+    assert not ctrl.step(_state(0.002), None).faulted
+
+
+def test_huge_endpoints_give_finite_exact_parameters_in_the_geometry(robot, ctrl):
+    """The root fix (geometry/segment.py, scale-safe): past the controller's bound the closest-point parameters
+    are still exact and the avoidance signal finite (no NaN from an overflowing squared length). A witness point
+    on a 1e200 m segment carries ~1e-16 x 1e200 m of round-off, which is why observations beyond 1e3 m are also
+    rejected at the controller's door."""
+    assert segment_segment_st(0, 0, 0, 1, 0, 0, 0.5, -1e200, 1, 0.5, 1e200, 1) == (0.5, 0.5)
+    assert segment_segment_st(0.5, -1e200, 1, 0.5, 1e200, 1, 0, 0, 0, 1, 0, 0) == (0.5, 0.5)
+    assert segment_segment_st(-1e200, 0, 0, 1e200, 0, 0, 0, -1e300, 1, 0, 1e300, 1) == (0.5, 0.5)
+    assert point_segment_t(-1e200, 0, 0, 1e200, 0, 0, 0.0, 1.0, 0.0) == 0.5
+    assert point_segment_t(0, 0, 0, 1, 0, 0, 1.7e308, 0, 0) == 1.0
+    for big in (1e60, 1e100, 1e160, 1e200, 1e300, 8e307):
+        s, t = segment_segment_st(0, 0, 0, 1, 0, 0, 0.25, -big, 1, 0.25, big, 1)
+        assert s == pytest.approx(0.25, abs=1e-12) and t == pytest.approx(0.5, abs=1e-12)
+    assert ctrl.avoidance is not None
+    kin = robot.update(Q_START, np.zeros(7))
+    for big in (1e100, 1e160, 1e200, 1e300):
+        line = Obstacles(capsule_A=[[-big, 0.2, 0.45]], capsule_B=[[big, 0.2, 0.45]], capsule_radii=[0.05])
+        sig = ctrl.avoidance.evaluate(kin, line)
+        assert np.all(np.isfinite(sig.dm_dq)) and np.all(np.isfinite(sig.dq_obs)) and np.isfinite(sig.d_min)
+    far = Obstacles(sphere_centers=[[1e200, 0.0, 0.0]], sphere_radii=[0.05])
+    assert ctrl.avoidance.evaluate(kin, far).d_min > 1e150
+    with np.errstate(over="ignore"):  # the reference squares 1e200
+        assert point_segment_distance(np.array([1e200, 0.0, 0.0]), kin.capsules.A, kin.capsules.B).min() > 1e150

@@ -1,4 +1,4 @@
-"""§A7 #8: orientation edge cases, at the impedance level and through a DMP goal orientation.
+"""Catalogue #8 (docs/safety.md §3): orientation edge cases, at the impedance level and through a DMP goal orientation.
 
 Q and -Q are the same rotation, so the torque must not depend on the sign (|dtau| < 1e-9 Nm). Near a
 180 deg error the shortest-path error vector e_o = 2 log(Q conj(Q_d)) flips sign; the impedance law's
@@ -39,7 +39,7 @@ def _rot(axis, angle):
 
 @pytest.fixture(scope="module")
 def law(robot):
-    return ImpedanceLaw(ControllerParams(), robot.pin_model, robot.flange_frame_id)
+    return ImpedanceLaw(ControllerParams(), robot)
 
 
 @pytest.fixture(scope="module")
@@ -47,9 +47,13 @@ def kin(robot):
     return robot.update(Q_START + 0.1, DQ)
 
 
-def _tau(law, kin, Q_d, w_d=ZERO3):
+def _terms(law, kin, Q_d, w_d=ZERO3):
     y = kin.p + np.array([0.01, -0.02, 0.03])
-    return law.torque(kin, y, np.array([0.01, 0.0, -0.02]), ZERO3, Q_d, w_d, ZERO3).copy()
+    return law.torque(kin, y, np.array([0.01, 0.0, -0.02]), ZERO3, Q_d, w_d, ZERO3)
+
+
+def _tau(law, kin, Q_d, w_d=ZERO3):
+    return _terms(law, kin, Q_d, w_d).tau
 
 
 @pytest.mark.parametrize("angle_deg", [0.0, 30.0, 120.0, 179.9, 180.0])
@@ -76,8 +80,8 @@ def _errors_near_pi(law, kin, memory=False):
         if not memory:
             law.reset()
         Q_d = quat_mul(_rot(axis, -np.radians(deg)), kin.Q)  # Q conj(Q_d) = rot(axis, +deg)
-        tau = _tau(law, kin, Q_d)
-        out[deg] = (tau, law.e[3:].copy())
+        terms = _terms(law, kin, Q_d)
+        out[deg] = (terms.tau, terms.e_o)
     return out, axis / np.linalg.norm(axis)
 
 
@@ -95,8 +99,8 @@ def test_flip_near_pi_is_rate_limited_by_the_safety_layer(law, kin, robot):
     """A memoryless flip of e_o at 180 deg (e.g. a new goal) reaches the robot only at the rate limit."""
     out, _ = _errors_near_pi(law, kin)
     layer = SafetyLayer(SafetyParams(), robot.effort_limit, DT)
-    first = layer.limit(kin.g + out[179.9][0])
-    second = layer.limit(kin.g + out[180.1][0])
+    first = layer.limit(kin.g + out[179.9][0]).tau
+    second = layer.limit(kin.g + out[180.1][0]).tau
     raw = np.abs(out[180.1][0] - out[179.9][0]).max()
     assert raw > 10.0  # the unshaped flip is large (measured ~ 2 x 100 Nm/rad x pi through J^T)
     assert np.abs(second - first).max() <= RATE_LIMIT * DT + RATE_EPS

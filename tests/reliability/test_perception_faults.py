@@ -1,4 +1,4 @@
-"""§A7 #15 (perception delay) and #17 (dropouts and blackouts).
+"""Catalogue #15 (docs/safety.md §3; perception delay) and #17 (dropouts and blackouts).
 
 #15 runs the paper's scenario 1 (three spheres at <= 0.24 m/s) through ``run_config`` with
 ``perception.latency`` overridden; the true clearance is MuJoCo's capsule geometry against the true spheres.

@@ -1,4 +1,4 @@
-"""§A7 #3 (obstacle spawned inside the robot) and #10/#18 (teleporting obstacle), reaching task, 1 ms."""
+"""Catalogue #3 (obstacle spawned inside the robot), #10/#18 (teleporting obstacle), docs/safety.md §3; 1 ms."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The shipped URDF against the published iiwa14 figures (spec Sec. 6.1-6.4)."""
+"""The shipped URDF against the published iiwa14 figures (docs/algorithm.md §2.1-2.4)."""
 
 from __future__ import annotations
 

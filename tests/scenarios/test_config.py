@@ -2,11 +2,31 @@
 
 from __future__ import annotations
 
+import dataclasses
+
+import numpy as np
 import pytest
 
+from pliant.avoidance.params import AvoidanceParams
+from pliant.control.params import ControllerParams, SafetyParams
+from pliant.dmp.params import DMPParams
 from pliant.errors import ScenarioError
-from pliant.scenarios import registry
+from pliant.perception.human import HumanWorker
+from pliant.perception.sensor import PerceptionModel
+from pliant.scenarios import config, registry
 from pliant.scenarios.config import apply_overrides, validate
+from pliant.sim.scene import PlantOptions
+
+#: section -> the parameter dataclass it builds, and the fields a scenario sets elsewhere
+SECTIONS = {
+    "plant": (PlantOptions, {"floor"}),  # floor: the top-level ``workbench``
+    "controller": (ControllerParams, set()),
+    "dmp": (DMPParams, set()),
+    "avoidance": (AvoidanceParams, set()),
+    "safety": (SafetyParams, set()),
+    "perception": (PerceptionModel, set()),
+    "human": (HumanWorker, set()),
+}
 
 
 @pytest.mark.parametrize("name", registry.names())
@@ -29,8 +49,8 @@ def test_override_nested_list_and_mapping():
         ("obstacles.9.radius=1", "list index below 3"),
         ("duration", "key.sub=value"),
         ("duration.x=1", "is a value"),
-        ("obstacles.0.colour=red", r"obstacles\.0\.colour: Extra inputs"),
-        ("plant.timestep=-1", r"plant\.timestep: Input should be greater than 0"),
+        ("obstacles.0.colour=red", r"obstacles\.0\.colour: unknown key; expected one of \['detected', 'motion'"),
+        ("plant.timestep=-1", r"plant\.timestep: expected 0 < dt <= 0\.01 s, got -1\.0"),
         ("obstacles.0.motion.type=spiral", r"obstacles\.0\.motion\.type"),
     ],
 )
@@ -44,12 +64,114 @@ def test_unknown_scenario():
         registry.load("nope")
 
 
-def test_unknown_parameter_section_key_is_a_scenario_error():
-    cfg = registry.load("s1_three_spheres", ["controller.stifness=100"])
-    from pliant.scenarios.build import build
+@pytest.mark.parametrize("section", sorted(SECTIONS))
+def test_every_dataclass_field_is_a_config_key(section):
+    """One field list: the section's keys are the dataclass's init fields (plus scenario-level extras)."""
+    cls, elsewhere = SECTIONS[section]
+    model = config.ScenarioConfig.model_fields[section].annotation
+    model = next(a for a in getattr(model, "__args__", (model,)) if a is not type(None))
+    wanted = {f.name for f in dataclasses.fields(cls) if f.init and not f.name.startswith("_")} - elsewhere
+    assert wanted <= set(model.model_fields)
+    assert set(model.model_fields) - wanted == set(model.EXTRA)
 
-    with pytest.raises(ScenarioError, match=r"controller\.stifness: unknown key"):
-        build(cfg)
+
+@pytest.mark.parametrize(
+    ("override", "section", "field", "value"),
+    [
+        # the four human-worker fields that could not be set before, and the perception blackouts
+        ("human.stature=1.9", "human", "stature", 1.9),
+        ("human.max_body_speed=1.8", "human", "max_body_speed", 1.8),
+        ("human.max_hand_speed=2.5", "human", "max_hand_speed", 2.5),
+        ("human.work_direction=[0, 1, 0]", "human", "work_direction", [0.0, 1.0, 0.0]),
+        ("perception.blackouts=[[1.0, 2.0]]", "perception", "blackouts", ((1.0, 2.0),)),
+        ("plant.integrator=RK4", "plant", "integrator", "RK4"),
+        ("plant.payload_offset=[0, 0, 0.1]", "plant", "payload_offset", (0.0, 0.0, 0.1)),
+        ("controller.stiffness=[300, 300, 300, 50, 50, 50]", "controller", "stiffness", [300, 300, 300, 50, 50, 50]),
+        ("dmp.c_sig=0.05", "dmp", "c_sig", 0.05),
+        ("avoidance.self_collision=true", "avoidance", "self_collision", True),
+        ("safety.stale_timeout=0.2", "safety", "stale_timeout", 0.2),
+    ],
+)
+def test_set_reaches_the_parameter_dataclass(override, section, field, value):
+    cfg = registry.load("s4_assembly", [override])
+    kwargs = {"floor": cfg.workbench} if section == "plant" else {}
+    params = getattr(cfg, section).to_params(**kwargs)
+    assert isinstance(params, SECTIONS[section][0])
+    got = getattr(params, field)
+    if isinstance(got, np.ndarray):
+        np.testing.assert_allclose(got, value)
+    else:
+        assert got == value
+
+
+def test_every_field_of_every_dataclass_can_be_set_from_yaml():
+    """Each init field of each parameter dataclass, set to its own default, validates (no field is left out)."""
+    data = registry.default_config("s4_assembly")
+    cfg = registry.load("s4_assembly")
+    for section, (cls, elsewhere) in SECTIONS.items():
+        section_model = getattr(cfg, section)
+        for f in dataclasses.fields(cls):
+            if f.init and not f.name.startswith("_") and f.name not in elsewhere:
+                value = getattr(section_model, f.name)
+                out = validate({**data, section: {**(data.get(section) or {}), f.name: value}})
+                assert getattr(getattr(out, section), f.name) == value
+
+
+@pytest.mark.parametrize(
+    ("override", "match"),
+    [
+        ("controller.stifness=100", r"controller\.stifness: unknown key; expected one of \['advance_tolerance'"),
+        ("human.statur=1.8", r"human\.statur: unknown key; expected one of \[.*'stature'"),
+        ("task.0.goal.slot=1", r"task\.0\.goal\.slot: unknown key; expected one of \['conveyor_slot', 'point'\]"),
+        ("obstacles.0.motion.speed=1", r"obstacles\.0\.motion\.speed: unknown key; expected one of \['a', 'amplitude'"),
+        ("conveyor.colour=red", r"conveyor\.colour: unknown key; expected one of \['size', 'slots', 'start'"),
+        ("video.width=640", r"video\.width: unknown key; expected one of \['camera', 'fps'\]"),
+        ("checks.min_clearance=0.1", r"checks\.min_clearance: unknown key; expected one of \[.*'place_tolerance'"),
+        ("plant.floor=false", r"plant\.floor: unknown key"),  # the workbench key sets it
+        ("colour=red", r"colour: unknown key; expected one of \['avoidance', 'checks'"),
+    ],
+)
+def test_unknown_keys_anywhere_list_the_allowed_ones(override, match):
+    name = "s3_push" if override.startswith("obstacles") else "s4_assembly"
+    with pytest.raises(ScenarioError, match=match):
+        registry.load(name, [override])
+
+
+@pytest.mark.parametrize(
+    ("override", "match"),
+    [
+        ("controller.stiffness=[1, 2]", r"controller\.stiffness: expected 6 finite values"),
+        ("controller.mode=fast", r"controller\.mode: expected one of \('pd_gravity', 'ideal'\)"),
+        ("avoidance.kappa=-1", r"avoidance\.kappa: expected a finite number > 0"),
+        ("dmp.n_kernels=1", r"dmp\.n_kernels: expected an integer >= 2"),
+        ("safety.torque_limit_fraction=2", r"safety\.torque_limit_fraction: expected 0 < f <= 1"),
+        ("perception.dropout=1.5", r"perception\.dropout: expected a probability in \[0, 1\]"),
+        ("human.stature=3", r"human\.stature: expected a body height in \[1\.4, 2\.1\] m"),
+        ("plant.timestep=0", r"plant\.timestep: expected 0 < dt <= 0\.01 s"),
+        ("plant.integrator=leapfrog", r"plant\.integrator"),
+    ],
+)
+def test_dataclass_validation_runs_at_load_and_names_the_key(override, match):
+    with pytest.raises(ScenarioError, match=match):
+        registry.load("s4_assembly", [override])
+
+
+@pytest.mark.parametrize("name", registry.names())
+def test_each_scenario_has_a_typed_checks_model(name):
+    cfg = registry.load(name)
+    model = registry.checks_model(name)
+    assert type(cfg.checks) is model and issubclass(model, config.Checks)
+    for field, info in model.model_fields.items():
+        assert info.description, f"{name}.checks.{field}: state the threshold and its unit"
+    with pytest.raises(ScenarioError, match=r"checks\.goal_tolerance: Input should be greater than 0"):
+        registry.load(name, ["checks.goal_tolerance=0"])
+
+
+def test_validate_picks_the_scenarios_checks_model_by_name():
+    data = registry.default_config("s3_push")
+    assert validate(data).checks.max_delay_to_ratio_100 == pytest.approx(0.31)
+    with pytest.raises(ScenarioError, match=r"checks\.max_delay_to_ratio_10: unknown key"):
+        validate({**data, "name": "my_own_scenario"})  # not registered: the base checks only
 
 
 def test_motion_needs_its_fields():

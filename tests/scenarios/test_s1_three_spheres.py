@@ -21,12 +21,14 @@ def s1_runs():
     return slow, fast
 
 
-def test_s1_true_clearance_and_goal(s1_runs):
+def test_s1_clearance_margin_goal_held_and_joint_limits(s1_runs):
     for result in s1_runs:
         r = result.report
-        assert r["min_true_clearance_m"] > 0.05
-        assert r["goal_error_at_1.5T_m"] < 0.01
+        assert r["perceived_clearance_m"] >= 0.05  # S1's stated margin at sphere speeds <= 0.5 m/s
+        assert r["goal_error_after_deadline_m"] < 0.01  # from 1.5 T to the end of the run
+        assert min(r["min_joint_limit_margin_rad"]) >= 0.0
         assert not r["mujoco_warnings"] and not r["nan_in_torque"]
+        assert all(r["passed"].values()), r["passed"]
 
 
 def test_s1_spheres_really_moved_at_half_a_metre_per_second(s1_runs):

@@ -16,14 +16,17 @@ def s4():
 
 
 def test_s4_boards_placed_on_the_moving_chassis(s4):
-    errors = s4.report["placement_errors_m"]
+    errors = s4.report["placement_errors_m"]  # max over the last 0.5 s of each place movement
     assert len(errors) == 2 and all(e is not None and e < 0.01 for e in errors)
     assert np.ptp(s4.log["goal"][np.isfinite(s4.log["goal"][:, 1]), 1]) > 0.1  # the goal really moved
 
 
-def test_s4_no_contact_with_perceived_spheres_and_gentle_wrist_contact(s4):
-    assert s4.report["perceived_clearance_m"] > 0.0
-    hand = s4.report["contact"]["human_hand_r"]
+def test_s4_clearance_margin_to_perceived_spheres_and_gentle_wrist_contact(s4):
+    r = s4.report
+    assert r["perceived_clearance_m"] >= 0.03  # the worker's perceived spheres and the workbench
+    hand = r["contact"]["human_hand_r"]
     assert hand["contact_time_s"] > 0.1  # the deactivated wrist was touched
     assert hand["peak_N"] < hand["transient_limit_N"]
     assert hand["steady_N"] < hand["quasi_static_limit_N"]
+    assert min(r["min_joint_limit_margin_rad"]) >= 0.0
+    assert all(r["passed"].values()), r["passed"]

@@ -19,6 +19,7 @@ from matplotlib.figure import Figure
 
 from pliant.analysis.log_access import c_sig, channel, scenario_name, static, tau0
 from pliant.body import iso15066
+from pliant.errors import ConfigError
 from pliant.sim.log import RunLog
 
 FigureFn = Callable[[RunLog], "Figure | None"]
@@ -108,7 +109,10 @@ def fig_error_time_scale(log: RunLog) -> Figure | None:
     fig, (a1, a2) = _new(log, "tracking error and time scaling", rows=2)
     t = log["t"]
     a1.plot(t, np.linalg.norm(e, axis=1), label="‖e_p‖")
-    a1.axhline(c_sig(log), color="C3", ls="--", label="c_sig")
+    try:
+        a1.axhline(c_sig(log), color="C3", ls="--", label="c_sig")
+    except ConfigError:  # an old log without the run's c_sig: no line rather than a default's
+        pass
     a1.set_ylabel("‖e_p‖ [m]")
     a1.legend(loc="best")
     ratio = ts / tau0(log)

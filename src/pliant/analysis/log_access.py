@@ -72,12 +72,15 @@ def find_config(cfg: Any, key: str) -> Any:
 
 
 def tau0(log: RunLog) -> float | FloatArray:
-    """Nominal time scaling τ0 [s]: ``meta["tau0"]``, else the config's ``tau0``, else min τ of the run.
+    """Nominal time scaling τ0 [s]: ``meta["dmp_timing"]["tau0"]``, ``meta["tau0"]``, the config's ``tau0``, or min τ.
 
     A task of several movements stores one τ0 per DMP; then the result is per tick (T,), picked by the
     logged ``dmp_index``.
     """
-    value = log.meta.get("tau0", find_config(log.config, "tau0"))
+    timing = log.meta.get("dmp_timing")
+    value = timing.get("tau0") if isinstance(timing, dict) else None
+    if value is None:
+        value = log.meta.get("tau0", find_config(log.config, "tau0"))
     if value is None:
         ts = channel(log, "time_scale")
         if ts is None:
@@ -95,11 +98,18 @@ def tau0(log: RunLog) -> float | FloatArray:
 
 
 def c_sig(log: RunLog) -> float:
-    """Sigmoid centre c_sig [m] (eq. 4) from the config, else the Table I default."""
-    from pliant.dmp.params import DMPParams
+    """Sigmoid centre c_sig [m] (eq. 4) the run used: ``meta["dmp_timing"]["c_sig"]``, else the config's ``c_sig``.
 
-    value = find_config(log.config, "c_sig")
-    return float(value) if value is not None else DMPParams().c_sig
+    Raises:
+        ConfigError: The log holds neither (a default would judge a run by parameters it may not have used).
+    """
+    timing = log.meta.get("dmp_timing")
+    value = timing.get("c_sig") if isinstance(timing, dict) else None
+    if value is None:
+        value = find_config(log.config, "c_sig")
+    if value is None:
+        raise ConfigError("c_sig: expected meta['dmp_timing']['c_sig'] or a 'c_sig' key in the log's config")
+    return float(value)
 
 
 def path_distance(points: FloatArray, path: FloatArray, k: int = 4) -> FloatArray:

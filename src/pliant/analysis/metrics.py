@@ -3,7 +3,8 @@
 Every metric returns a small frozen dataclass (``.to_dict()`` gives JSON-ready values) or ``None`` when
 the log lacks the data it needs, so :func:`summary` works on any log: free motion, obstacles, contact.
 The log accessors live in :mod:`pliant.analysis.log_access` and the contact forces in
-:mod:`pliant.analysis.contact`; both are re-exported here.
+:mod:`pliant.analysis.contact`; both are re-exported here. Robot limits and τ0 are the log's own
+(:mod:`pliant.analysis.run_meta`), never the shipped robot's or Table I's.
 
 Definitions (the ones that need a choice):
 
@@ -39,6 +40,7 @@ from pliant.analysis.log_access import path_distance as path_distance
 from pliant.analysis.log_access import scenario_name as scenario_name
 from pliant.analysis.log_access import static as static
 from pliant.analysis.log_access import tau0 as tau0
+from pliant.analysis.run_meta import robot_limits, time_scale_ratio
 from pliant.body.flags import SafetyFlag
 from pliant.sim.log import RunLog
 
@@ -150,7 +152,10 @@ class TimeScaling(_Result):
 def time_scaling(
     log: RunLog, window: tuple[float, float] | None = None, mask: ArrayLike | None = None
 ) -> TimeScaling | None:
-    """τ/τ0 in the time ``window`` [s] (inclusive) and/or where ``mask`` (T,) holds; None if no tick."""
+    """τ/τ0 in the time ``window`` [s] (inclusive) and/or where ``mask`` (T,) holds; None if no tick.
+
+    τ0 per movement comes from ``meta["dmp_timing"]`` (ConfigError when the log lacks it).
+    """
     ts = channel(log, "time_scale")
     if ts is None:
         return None
@@ -162,7 +167,7 @@ def time_scaling(
         sel &= np.asarray(mask, dtype=bool)
     if not sel.any():
         return None
-    r = (ts / tau0(log))[sel]
+    r = time_scale_ratio(log)[sel]
     dt = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
     return TimeScaling(float(r.max()), float(np.median(r)), float(t[sel][np.argmax(r)]), float((r > 2).sum() * dt))
 
@@ -217,19 +222,21 @@ class JointMargins(_Result):
 
 
 def joint_margins(log: RunLog) -> JointMargins | None:
-    """Joint-limit margins from ``q`` and ``tau_cmd`` against the shipped URDF's limits (joint 1-based)."""
-    from pliant.robot.description import RobotDescription
+    """Joint-limit margins from ``q`` and ``tau_cmd`` against the log's ``meta["robot_limits"]`` (joint 1-based).
 
+    A negative margin means the joint passed its limit. None when ``q`` was not logged; ConfigError when
+    the log does not store the robot's limits.
+    """
     q = channel(log, "q")
     if q is None:
         return None
-    d = RobotDescription.load()
-    margin = np.minimum(q - d.position_lower, d.position_upper - q)
+    lim = robot_limits(log)
+    margin = np.minimum(q - lim.q_lower, lim.q_upper - q)
     per = np.nanmin(margin, axis=0)
     j = int(np.argmin(per))
     k = int(np.nanargmin(margin[:, j]))
     tau = channel(log, "tau_cmd")
-    ratio = np.nanmax(np.abs(tau), axis=0) / d.effort_limit if tau is not None else np.full(d.dof, np.nan)
+    ratio = np.nanmax(np.abs(tau), axis=0) / lim.tau_max if tau is not None else np.full(len(per), np.nan)
     return JointMargins(float(per[j]), j + 1, float(log["t"][k]), per.tolist(), ratio.tolist())
 
 

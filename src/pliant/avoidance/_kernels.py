@@ -1,60 +1,170 @@
-"""The fused per-tick kernel: distances + metric + gradient + law in one numba call (spec Secs. 2-3).
+"""The fused per-tick kernel: distances + metric + gradient + law in one numba call (docs/algorithm.md §6).
 
 One pass over every (capsule, obstacle) pair computes the signed distance, its witness point and unit
 normal, and accumulates ``S' = Σ (w_i/W_j)(1/d̃_ij - 1/ρ)`` and ``G = Σ (w_i/W_j) (∂d̃_ij/∂d') s_j
-(∂d_ij/∂q) / d̃_ij²``; then ``m = ρ / (1 + ρ S'/N)`` and ``q̇_c = m² G / N`` (eqs. 11-13, spec Sec. 2.3),
-and :func:`~pliant.avoidance.law.apply_law` gives q̇_obs (eq. 14) and ``v_obs = J q̇_obs`` (eq. 6).
+(∂d_ij/∂q) / d̃_ij²``; then ``m = ρ / (1 + ρ S'/N)`` and ``q̇_c = m² G / N`` (eqs. 11-13, docs/algorithm.md
+§6.3-6.4), and :func:`~pliant.avoidance.law.apply_law` gives q̇_obs (eq. 14) and ``v_obs = J q̇_obs`` (eq. 6).
+
+The kernel takes four named structures (:class:`CapsuleSet`, :class:`ObstacleRows`, :class:`KernelParams`,
+:class:`Workspace`); the last two are allocated once by ``AvoidanceField`` and reused every tick, so a tick
+allocates nothing. They cross into numba as *plain* tuples in field order (``tuple(structure)``): numba types a
+plain tuple of arrays in C, a ``NamedTuple`` instance in Python (~7 µs per call for these four, more than the
+whole kernel with a few obstacles). Inside the kernel they are rebuilt as the named tuples (free).
 
 Obstacle rows are validated here with the rules of ``Obstacles.sanitized`` (a row with a non-finite value
 or a negative radius, a plane with a (near) zero normal or a non-positive/infinite influence, is skipped
-and counted), because ``sanitized()`` costs ~70 µs per call, several times this whole kernel.
+and counted, docs/algorithm.md §6.8), because ``sanitized()`` costs ~70 µs per call, several times this kernel.
 
 Columns of the pair table: spheres, planes, obstacle capsules, then one column per self-collision
-obstacle (robot capsule ``b`` against the capsules paired with it, spec Sec. 2.5), in raw row order.
+obstacle (robot capsule ``b`` against the capsules paired with it, docs/algorithm.md §6.7), in raw row order.
 """
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+from numpy.typing import NDArray
 
+from pliant._types import FloatArray
 from pliant.avoidance.law import apply_law
 from pliant.avoidance.metric import pair_term
-from pliant.geometry.distances import PLANE_TIE_EPS
+from pliant.geometry.distances import capsule_plane_witness
 from pliant.geometry.segment import NORMAL_EPS, fallback_normal, point_segment_t, segment_segment_st
 
 #: LLVM fast-math flags without 'nnan'/'ninf', which would let it delete the isfinite row checks.
 _FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
-#: Indices of the scalars after the vectors in the kernel's output buffer.
-S_M, S_DMIN, S_BEST_I, S_BEST_J, S_PRINTED, S_SAT, S_CONTACT, S_DROPPED, S_NVALID, S_NEFF = range(10)
-N_SCALARS = 10
-#: Layout of the float parameter vector.
-P_RHO, P_DMIN, P_KAPPA, P_LAMBDA, P_INFL, P_BETA, P_LAW, P_SLOTS, P_SOFT, P_VMAX_TASK = range(10)
+#: Kinds of obstacle row inside the kernel (self-collision pairs are capsules).
+_SPHERE, _PLANE, _CAPSULE = 0, 1, 2
+
+
+class CapsuleSet(NamedTuple):
+    """The robot this tick, from ``Kinematics`` (C capsules, n joints).
+
+    Attributes:
+        A: Capsule first endpoints [m], (C, 3).
+        B: Capsule second endpoints [m], (C, 3).
+        J_A: Linear Jacobians of A [m/rad], (C, 3, n).
+        J_B: Linear Jacobians of B [m/rad], (C, 3, n).
+        radius: Capsule radii [m], (C,).
+        weight: Weights w_i of eq. (12), (C,).
+        J: Flange Jacobian, rows [v; ω], (6, n).
+    """
+
+    A: FloatArray
+    B: FloatArray
+    J_A: FloatArray
+    J_B: FloatArray
+    radius: FloatArray
+    weight: FloatArray
+    J: FloatArray
+
+
+class ObstacleRows(NamedTuple):
+    """The obstacle arrays of ``Obstacles`` as given (rows may be invalid; the kernel skips and counts them)."""
+
+    sphere_centers: FloatArray
+    sphere_radii: FloatArray
+    sphere_velocities: FloatArray
+    plane_points: FloatArray
+    plane_normals: FloatArray
+    plane_influence: FloatArray
+    capsule_A: FloatArray
+    capsule_B: FloatArray
+    capsule_radii: FloatArray
+
+
+class KernelParams(NamedTuple):
+    """What stays fixed between ticks (``AvoidanceParams`` and the robot's limits), built once.
+
+    Attributes:
+        rho: ρ [m]. d_min: floor of d' [m]. kappa: κ of eq. (14). lambda_c: λ_c of law A [m/rad].
+        influence: Influence distance of spheres and capsules [m] (also the NaN plane influence).
+        beta: Soft saturation steepness [1/m]. law: 0 (B'), 1 (A), 2 (L). slots: obstacle slots N (float).
+        soft: Soft saturation. max_task_speed: Bound on ``‖v_obs,P‖`` [m/s] (inf: none).
+        velocity_bound: ``velocity_fraction * limit`` [rad/s], (n,).
+        self_pairs: Self-collision pairs ``(a, b, column)`` (0-based capsules, self column), int64 (P, 3).
+    """
+
+    rho: float
+    d_min: float
+    kappa: float
+    lambda_c: float
+    influence: float
+    beta: float
+    law: int
+    slots: float
+    soft: bool
+    max_task_speed: float
+    velocity_bound: FloatArray
+    self_pairs: NDArray[np.int64]
+
+
+class Workspace(NamedTuple):
+    """Buffers the kernel writes (the outputs and its scratch), allocated once and reused.
+
+    Attributes:
+        prev_normals: Last normal of each pair inside the influence zone, for the coincident-point fallback,
+            (columns, C, 3) (column-major, so that the loop over a column's capsules reads it in order).
+        acc: Scratch: ``Σ coef (1-t) n`` (row 2i) and ``Σ coef t n`` (row 2i+1) per capsule, (2C, 3).
+        column_weight: Scratch: ``W_j`` of each self-collision column, (self columns,).
+        dm_dq: Output q̇_c = (∂m/∂q)ᵀ [m/rad], (n,).
+        dq_obs: Output q̇_obs of eq. (14) [rad/s], (n,).
+        v_obs: Output ``J q̇_obs`` [m/s; rad/s], (6,).
+        capsule_min: Output true minimum distance per capsule [m], (C,).
+        distance: Pair table d_ij [m], (C, columns), or (0, 0) to skip the table.
+        gradient: Pair table ∂d_ij/∂q [m/rad], (C, columns, n), or (0, 0, 0).
+    """
+
+    prev_normals: FloatArray
+    acc: FloatArray
+    column_weight: FloatArray
+    dm_dq: FloatArray
+    dq_obs: FloatArray
+    v_obs: FloatArray
+    capsule_min: FloatArray
+    distance: FloatArray
+    gradient: FloatArray
+
+
+class KernelStats(NamedTuple):
+    """The scalars :func:`avoidance_kernel` returns (as a plain tuple, in this order)."""
+
+    m: float
+    d_min: float
+    best_capsule: int
+    best_column: int
+    denominator: float
+    saturated: bool
+    contact: bool
+    dropped: int
+    n_valid: int
+    n_eff: float
 
 
 @njit(cache=True)
-def _add_grad(out, JA, JB, i, t, nx, ny, nz, coef):  # pragma: no cover - jitted
-    """out += coef * nᵀ J_P with J_P = (1 - t) J_A[i] + t J_B[i] (spec Sec. 3)."""
+def _add_grad(out, JA, JB, c, t, nx, ny, nz, coef):  # pragma: no cover - jitted
+    """out += coef * nᵀ J_P with J_P = (1 - t) J_A[c] + t J_B[c] (docs/algorithm.md §6.1)."""
     u = 1.0 - t
     for k in range(out.shape[0]):
-        ga = nx * JA[i, 0, k] + ny * JA[i, 1, k] + nz * JA[i, 2, k]
-        gb = nx * JB[i, 0, k] + ny * JB[i, 1, k] + nz * JB[i, 2, k]
+        ga = nx * JA[c, 0, k] + ny * JA[c, 1, k] + nz * JA[c, 2, k]
+        gb = nx * JB[c, 0, k] + ny * JB[c, 1, k] + nz * JB[c, 2, k]
         out[k] += coef * (u * ga + t * gb)
 
 
 @njit(cache=True)
-def _acc(acc, i, t, nx, ny, nz, coef):  # pragma: no cover - jitted
-    """Accumulate coef * n into the J_A (row 2i) and J_B (row 2i+1) weights of capsule i."""
+def _acc(acc, c, t, nx, ny, nz, coef):  # pragma: no cover - jitted
+    """Accumulate coef * n into the J_A (row 2c) and J_B (row 2c+1) weights of capsule c."""
     u = coef * (1.0 - t)
     v = coef * t
-    acc[2 * i, 0] += u * nx
-    acc[2 * i, 1] += u * ny
-    acc[2 * i, 2] += u * nz
-    acc[2 * i + 1, 0] += v * nx
-    acc[2 * i + 1, 1] += v * ny
-    acc[2 * i + 1, 2] += v * nz
+    acc[2 * c, 0] += u * nx
+    acc[2 * c, 1] += u * ny
+    acc[2 * c, 2] += u * nz
+    acc[2 * c + 1, 0] += v * nx
+    acc[2 * c + 1, 1] += v * ny
+    acc[2 * c + 1, 2] += v * nz
 
 
 @njit(cache=True)
@@ -63,31 +173,39 @@ def _finite3(a, j):  # pragma: no cover - jitted
 
 
 @njit(cache=True, fastmath=_FASTMATH)
-def avoidance_kernel(
-    A, B, JA, JB, rad, w, J, sc, sr, sv, pp, pn, pinf, ca, cb, cr, spairs, fp, vmax, prev_n, out, d_tab, g_tab
-):  # pragma: no cover - jitted
-    """Fill ``out`` (see :mod:`pliant.avoidance.signal`); ``d_tab``/``g_tab`` too when they are not empty.
+def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cover - jitted
+    """Fill the workspace's outputs and return the :class:`KernelStats` fields as a plain tuple.
 
-    ``spairs`` rows are ``(a, b, column)`` (0-based capsules, self-obstacle column); ``fp`` holds the
-    parameters (``P_*``); ``prev_n`` (C, columns, 3) keeps the normals of pairs inside the influence zone for the
-    coincident-point fallback (a pair can only reach delta ~ 0 through that zone).
+    Args:
+        capsules: A :class:`CapsuleSet` as a plain tuple.
+        obstacles: An :class:`ObstacleRows` as a plain tuple.
+        params: A :class:`KernelParams` as a plain tuple.
+        workspace: A :class:`Workspace` as a plain tuple (a non-empty ``distance`` also fills the pair table).
     """
-    C = A.shape[0]
-    n = JA.shape[2]
-    rho, dmin, beta = fp[P_RHO], fp[P_DMIN], fp[P_BETA]
-    soft = fp[P_SOFT] > 0.0
+    caps = CapsuleSet(*capsules)
+    obs = ObstacleRows(*obstacles)
+    prm = KernelParams(*params)
+    work = Workspace(*workspace)
+    A, B, rad, w = caps.A, caps.B, caps.radius, caps.weight
+    C, n = A.shape[0], caps.J_A.shape[2]
+    rho = prm.rho
+    sc, sr, sv = obs.sphere_centers, obs.sphere_radii, obs.sphere_velocities
+    pp, pn, pinf = obs.plane_points, obs.plane_normals, obs.plane_influence
+    ca, cb, cr = obs.capsule_A, obs.capsule_B, obs.capsule_radii
+    spairs, wcol, prev, acc = prm.self_pairs, work.column_weight, work.prev_normals, work.acc
     ns, npl, nk, nsp = sc.shape[0], pp.shape[0], ca.shape[0], spairs.shape[0]
+    G, cap_min, d_tab, g_tab = work.dm_dq, work.capsule_min, work.distance, work.gradient
     store = d_tab.shape[0] > 0
-    o_dq, o_v, o_cm, o_s = n, 2 * n, 2 * n + 6, 2 * n + 6 + C
-    G = out[0:n]
-    for k in range(o_s):
-        out[k] = 0.0
+    for k in range(n):
+        G[k] = 0.0
     for i in range(C):
-        out[o_cm + i] = math.inf
+        cap_min[i] = math.inf
+        for r in range(3):
+            acc[2 * i, r] = 0.0
+            acc[2 * i + 1, r] = 0.0
     if store:
         d_tab[:, :] = math.inf
         g_tab[:, :, :] = 0.0
-    acc = np.zeros((2 * C, 3))  # Σ coef (1-t) n and Σ coef t n per capsule: G = Σ J_Aᵀ a + J_Bᵀ b
     W = 0.0
     for i in range(C):
         W += w[i]
@@ -96,149 +214,104 @@ def avoidance_kernel(
     dropped = 0
     best, bi, bj = math.inf, -1, -1
 
-    # -- spheres -------------------------------------------------------------------------------
-    scale = rho / fp[P_INFL]
-    for j in range(ns):
-        ok = _finite3(sc, j) and _finite3(sv, j) and math.isfinite(sr[j]) and sr[j] >= 0.0
-        if not ok:
-            dropped += 1
-            continue
-        nvalid += 1
-        cx, cy, cz, ro = sc[j, 0], sc[j, 1], sc[j, 2], sr[j]
-        for i in range(C):
-            ax, ay, az = A[i, 0], A[i, 1], A[i, 2]
-            ux, uy, uz = B[i, 0] - ax, B[i, 1] - ay, B[i, 2] - az
-            t = point_segment_t(ax, ay, az, B[i, 0], B[i, 1], B[i, 2], cx, cy, cz)
-            vx, vy, vz = ax + t * ux - cx, ay + t * uy - cy, az + t * uz - cz
-            delta = math.sqrt(vx * vx + vy * vy + vz * vz)
-            if delta < NORMAL_EPS:
-                nx, ny, nz = fallback_normal(
-                    prev_n[i, j, 0], prev_n[i, j, 1], prev_n[i, j, 2], ux, uy, uz, 0.0, 0.0, 0.0
-                )
-            else:
-                nx, ny, nz = vx / delta, vy / delta, vz / delta
-            d = delta - rad[i] - ro
-            if d < best:
-                best, bi, bj = d, i, j
-            if d < out[o_cm + i]:
-                out[o_cm + i] = d
-            wf = w[i] / W
-            inv, gc = pair_term(d * scale, rho, dmin, soft, beta)
-            S += wf * inv
-            if gc != 0.0:
-                _acc(acc, i, t, nx, ny, nz, wf * gc * scale)
-                prev_n[i, j, 0], prev_n[i, j, 1], prev_n[i, j, 2] = nx, ny, nz
-            if store:
-                d_tab[i, j] = d
-                _add_grad(g_tab[i, j], JA, JB, i, t, nx, ny, nz, 1.0)
-
-    # -- planes --------------------------------------------------------------------------------
-    for jp in range(npl):
-        j = ns + jp
-        nn = math.sqrt(pn[jp, 0] ** 2 + pn[jp, 1] ** 2 + pn[jp, 2] ** 2)
-        infl = pinf[jp]
-        ok = _finite3(pp, jp) and math.isfinite(nn) and nn > 1e-9 and not math.isinf(infl) and not infl <= 0.0
-        if not ok:
-            dropped += 1
-            continue
-        nvalid += 1
-        if math.isnan(infl):
-            infl = fp[P_INFL]
-        pscale = rho / infl
-        nx, ny, nz = pn[jp, 0] / nn, pn[jp, 1] / nn, pn[jp, 2] / nn
-        for i in range(C):
-            sa = nx * (A[i, 0] - pp[jp, 0]) + ny * (A[i, 1] - pp[jp, 1]) + nz * (A[i, 2] - pp[jp, 2])
-            sb = nx * (B[i, 0] - pp[jp, 0]) + ny * (B[i, 1] - pp[jp, 1]) + nz * (B[i, 2] - pp[jp, 2])
-            if abs(sa - sb) < PLANE_TIE_EPS:
-                t = 0.5
-            elif sa < sb:
-                t = 0.0
-            else:
-                t = 1.0
-            d = min(sa, sb) - rad[i]
-            if d < best:
-                best, bi, bj = d, i, j
-            if d < out[o_cm + i]:
-                out[o_cm + i] = d
-            wf = w[i] / W
-            inv, gc = pair_term(d * pscale, rho, dmin, soft, beta)
-            S += wf * inv
-            if gc != 0.0:
-                _acc(acc, i, t, nx, ny, nz, wf * gc * pscale)
-            if store:
-                d_tab[i, j] = d
-                _add_grad(g_tab[i, j], JA, JB, i, t, nx, ny, nz, 1.0)
-
-    # -- obstacle capsules (J_P2 = 0) and self-collision pairs -----------------------------------
-    n_self = 0
-    for p in range(nsp):
-        if spairs[p, 2] + 1 > n_self:
-            n_self = spairs[p, 2] + 1
-    wcol = np.zeros(n_self)
+    # One pass over the obstacle rows: spheres, planes, obstacle capsules (J_P2 = 0), then the self-collision
+    # pairs (a robot capsule b as the obstacle of capsule a; its witness moves with q). A row fixes its column j,
+    # the capsules [i0, i1) it pairs with, W_j and the scale ρ/influence; each pair then runs the one block below.
+    for c in range(wcol.shape[0]):
+        wcol[c] = 0.0
     for p in range(nsp):
         wcol[spairs[p, 2]] += w[spairs[p, 0]]
-    for jk in range(nk + nsp):
-        if jk < nk:
-            j = ns + npl + jk
+    scale = rho / prm.influence
+    for row in range(ns + npl + nk + nsp):
+        kind, i0, i1, ib, wsum, pscale = _CAPSULE, 0, C, -1, W, scale
+        ox = oy = oz = bx = by = bz = ro = pnx = pny = pnz = 0.0
+        if row < ns:
+            kind, j = _SPHERE, row
+            ok = _finite3(sc, j) and _finite3(sv, j) and math.isfinite(sr[j]) and sr[j] >= 0.0
+            ox, oy, oz, ro = sc[j, 0], sc[j, 1], sc[j, 2], sr[j]
+        elif row < ns + npl:
+            kind, jp, j = _PLANE, row - ns, row
+            nn = math.sqrt(pn[jp, 0] ** 2 + pn[jp, 1] ** 2 + pn[jp, 2] ** 2)
+            infl = pinf[jp]
+            ok = _finite3(pp, jp) and math.isfinite(nn) and nn > 1e-9 and not math.isinf(infl) and not infl <= 0.0
+            if ok:
+                pscale = rho / (prm.influence if math.isnan(infl) else infl)
+                ox, oy, oz = pp[jp, 0], pp[jp, 1], pp[jp, 2]
+                pnx, pny, pnz = pn[jp, 0] / nn, pn[jp, 1] / nn, pn[jp, 2] / nn
+        elif row < ns + npl + nk:
+            jk, j = row - ns - npl, row
             ok = _finite3(ca, jk) and _finite3(cb, jk) and math.isfinite(cr[jk]) and cr[jk] >= 0.0
-            if not ok:
-                dropped += 1
-                continue
-            nvalid += 1
-            a2x, a2y, a2z, b2x, b2y, b2z = ca[jk, 0], ca[jk, 1], ca[jk, 2], cb[jk, 0], cb[jk, 1], cb[jk, 2]
-            r2 = cr[jk]
-            i0, i1, ib, wsum = 0, C, -1, W
+            ox, oy, oz, bx, by, bz = ca[jk, 0], ca[jk, 1], ca[jk, 2], cb[jk, 0], cb[jk, 1], cb[jk, 2]
+            ro = cr[jk]
         else:
-            p = jk - nk
-            ia, ib = spairs[p, 0], spairs[p, 1]
-            j = ns + npl + nk + spairs[p, 2]
-            a2x, a2y, a2z, b2x, b2y, b2z = A[ib, 0], A[ib, 1], A[ib, 2], B[ib, 0], B[ib, 1], B[ib, 2]
-            r2 = rad[ib]
-            i0, i1, wsum = ia, ia + 1, wcol[spairs[p, 2]]
-        vx, vy, vz = b2x - a2x, b2y - a2y, b2z - a2z
+            p = row - ns - npl - nk
+            ok, j = True, ns + npl + nk + spairs[p, 2]
+            i0, ib, wsum = spairs[p, 0], spairs[p, 1], wcol[spairs[p, 2]]
+            i1 = i0 + 1
+            ox, oy, oz, bx, by, bz, ro = A[ib, 0], A[ib, 1], A[ib, 2], B[ib, 0], B[ib, 1], B[ib, 2], rad[ib]
+        if not ok:
+            dropped += 1
+            continue
         for i in range(i0, i1):
-            ux, uy, uz = B[i, 0] - A[i, 0], B[i, 1] - A[i, 1], B[i, 2] - A[i, 2]
-            s, t = segment_segment_st(
-                A[i, 0], A[i, 1], A[i, 2], B[i, 0], B[i, 1], B[i, 2], a2x, a2y, a2z, b2x, b2y, b2z
-            )
-            wx = A[i, 0] + s * ux - (a2x + t * vx)
-            wy = A[i, 1] + s * uy - (a2y + t * vy)
-            wz = A[i, 2] + s * uz - (a2z + t * vz)
-            delta = math.sqrt(wx * wx + wy * wy + wz * wz)
-            if delta < NORMAL_EPS:
-                nx, ny, nz = fallback_normal(prev_n[i, j, 0], prev_n[i, j, 1], prev_n[i, j, 2], ux, uy, uz, vx, vy, vz)
+            # -- the pair's witness: axis parameter t on capsule i (t_b on capsule ib), distance d, normal n
+            # (sphere and capsule witnesses are written out here, not taken from geometry.distances, so that the
+            # previous normal is read only when the witness points coincide: 35 µs at 1000 spheres)
+            t_b = 0.0
+            ax, ay, az = A[i, 0], A[i, 1], A[i, 2]
+            ux, uy, uz = B[i, 0] - ax, B[i, 1] - ay, B[i, 2] - az
+            if kind == _PLANE:
+                t, h = capsule_plane_witness(ax, ay, az, B[i, 0], B[i, 1], B[i, 2], ox, oy, oz, pnx, pny, pnz)
+                d, nx, ny, nz = h - rad[i], pnx, pny, pnz
             else:
-                nx, ny, nz = wx / delta, wy / delta, wz / delta
-            d = delta - rad[i] - r2
+                if kind == _SPHERE:
+                    t = point_segment_t(ax, ay, az, B[i, 0], B[i, 1], B[i, 2], ox, oy, oz)
+                    vx, vy, vz = 0.0, 0.0, 0.0
+                    wx, wy, wz = ax + t * ux - ox, ay + t * uy - oy, az + t * uz - oz
+                else:
+                    t, t_b = segment_segment_st(ax, ay, az, B[i, 0], B[i, 1], B[i, 2], ox, oy, oz, bx, by, bz)
+                    vx, vy, vz = bx - ox, by - oy, bz - oz
+                    wx = ax + t * ux - (ox + t_b * vx)
+                    wy = ay + t * uy - (oy + t_b * vy)
+                    wz = az + t * uz - (oz + t_b * vz)
+                delta = math.sqrt(wx * wx + wy * wy + wz * wz)
+                if delta < NORMAL_EPS:
+                    nx, ny, nz = fallback_normal(prev[j, i, 0], prev[j, i, 1], prev[j, i, 2], ux, uy, uz, vx, vy, vz)
+                else:
+                    nx, ny, nz = wx / delta, wy / delta, wz / delta
+                d = delta - rad[i] - ro
+            # -- the one per-pair block: minima, S' and the gradient weights (eqs. 11-13), normal memory, table
             if d < best:
                 best, bi, bj = d, i, j
-            if d < out[o_cm + i]:
-                out[o_cm + i] = d
-            if ib >= 0 and d < out[o_cm + ib]:
-                out[o_cm + ib] = d
+            if d < cap_min[i]:
+                cap_min[i] = d
+            if ib >= 0 and d < cap_min[ib]:
+                cap_min[ib] = d
             wf = w[i] / wsum
-            inv, gc = pair_term(d * scale, rho, dmin, soft, beta)
+            inv, gc = pair_term(d * pscale, rho, prm.d_min, prm.soft, prm.beta)
             S += wf * inv
             if gc != 0.0:
-                prev_n[i, j, 0], prev_n[i, j, 1], prev_n[i, j, 2] = nx, ny, nz
-                _acc(acc, i, s, nx, ny, nz, wf * gc * scale)
-                if ib >= 0:
-                    _acc(acc, ib, t, nx, ny, nz, -wf * gc * scale)
+                coef = wf * gc * pscale
+                _acc(acc, i, t, nx, ny, nz, coef)
+                if ib >= 0:  # capsule ib's witness moves with q too: it enters with the opposite sign
+                    _acc(acc, ib, t_b, nx, ny, nz, -coef)
+                prev[j, i, 0], prev[j, i, 1], prev[j, i, 2] = nx, ny, nz
             if store:
                 d_tab[i, j] = d
-                _add_grad(g_tab[i, j], JA, JB, i, s, nx, ny, nz, 1.0)
+                _add_grad(g_tab[i, j], caps.J_A, caps.J_B, i, t, nx, ny, nz, 1.0)
                 if ib >= 0:
-                    _add_grad(g_tab[i, j], JA, JB, ib, t, nx, ny, nz, -1.0)
-    nvalid += n_self
+                    _add_grad(g_tab[i, j], caps.J_A, caps.J_B, ib, t_b, nx, ny, nz, -1.0)
+        if row < ns + npl + nk:
+            nvalid += 1
+    nvalid += wcol.shape[0]  # one slot per self-collision column
 
     # -- metric, gradient, law, v_obs ------------------------------------------------------------
     for i in range(C):
         for k in range(n):
             g = 0.0
             for r in range(3):
-                g += JA[i, r, k] * acc[2 * i, r] + JB[i, r, k] * acc[2 * i + 1, r]
+                g += caps.J_A[i, r, k] * acc[2 * i, r] + caps.J_B[i, r, k] * acc[2 * i + 1, r]
             G[k] += g
-    neff = max(fp[P_SLOTS], float(nvalid))
+    neff = max(prm.slots, float(nvalid))
     if neff > 0.0:
         m = rho / (1.0 + rho * S / neff)
         f = m * m / neff
@@ -246,26 +319,18 @@ def avoidance_kernel(
             G[k] *= f
     else:
         m = rho
-    printed, sat = apply_law(G, m, rho, fp[P_KAPPA], int(fp[P_LAW]), fp[P_LAMBDA], vmax, out[o_dq:o_v])
+    dq, v = work.dq_obs, work.v_obs
+    printed, sat = apply_law(G, m, rho, prm.kappa, prm.law, prm.lambda_c, prm.velocity_bound, dq)
     for r in range(6):
         vr = 0.0
         for k in range(n):
-            vr += J[r, k] * out[o_dq + k]
-        out[o_v + r] = vr
+            vr += caps.J[r, k] * dq[k]
+        v[r] = vr
     # Bound the reference speed the DMP gets (the nullspace keeps the full q_dot_obs): scale the twist.
-    vp = math.sqrt(out[o_v] ** 2 + out[o_v + 1] ** 2 + out[o_v + 2] ** 2)
-    if vp > fp[P_VMAX_TASK]:
-        f = fp[P_VMAX_TASK] / vp
+    vp = math.sqrt(v[0] ** 2 + v[1] ** 2 + v[2] ** 2)
+    if vp > prm.max_task_speed:
+        f = prm.max_task_speed / vp
         for r in range(6):
-            out[o_v + r] *= f
+            v[r] *= f
         sat = True
-    out[o_s + S_M] = m
-    out[o_s + S_DMIN] = best
-    out[o_s + S_BEST_I] = bi
-    out[o_s + S_BEST_J] = bj
-    out[o_s + S_PRINTED] = printed
-    out[o_s + S_SAT] = 1.0 if sat else 0.0
-    out[o_s + S_CONTACT] = 1.0 if best <= 0.0 else 0.0
-    out[o_s + S_DROPPED] = dropped
-    out[o_s + S_NVALID] = nvalid
-    out[o_s + S_NEFF] = neff
+    return m, best, bi, bj, printed, sat, best <= 0.0, dropped, nvalid, neff

@@ -1,4 +1,4 @@
-"""The avoidance law, paper eq. (14), in the one-sided readings of spec Sec. 2.4.
+"""The avoidance law, paper eq. (14), in the one-sided readings of docs/algorithm.md §6.5.
 
 With ``ξ = (m - ρ)/ρ``, ``ε = ln(m/ρ)`` and ``ε⁻ = min(ε, 0)`` (zero signal when ``m >= ρ``):
 
@@ -8,7 +8,7 @@ With ``ξ = (m - ρ)/ρ``, ``ε = ln(m/ρ)`` and ``ε⁻ = min(ε, 0)`` (zero si
   negative for ``||q̇_c||² > 1/|ξ|`` and then it pushes *into* the obstacle; |D| is guarded at 1e-9 only so
   that the output stays finite.
 
-Afterwards ``q̇_obs`` is scaled uniformly so that ``max_k |q̇_obs,k| / q̇_max,k <= 1`` (spec Sec. 2.4).
+Afterwards ``q̇_obs`` is scaled uniformly so that ``max_k |q̇_obs,k| / q̇_max,k <= 1`` (docs/algorithm.md §6.6).
 """
 
 from __future__ import annotations

@@ -1,9 +1,9 @@
-"""The harmonic-mean distance metric m of paper eqs. (11)-(13), with the index fix of spec Sec. 2.1.
+"""The harmonic-mean distance metric m of paper eqs. (11)-(13), with the index fix of docs/algorithm.md §6.3.
 
 ``H_j = W_j / Σ_i (w_i / d_ij)`` is the weighted harmonic mean over the capsules ``i`` that pair with
 obstacle ``j`` (``W_j = Σ_i w_i``), and ``m = N / Σ_j 1 / H_j`` the plain harmonic mean over N obstacle
 slots. Distances are saturated at ``d_max`` (a far pair adds nothing, ``H = d_max`` for an absent slot)
-and floored at ``d_min`` with a straight-through gradient (spec Sec. 2.2). Gradient (spec Sec. 2.3):
+and floored at ``d_min`` with a straight-through gradient (docs/algorithm.md §6.2). Gradient (§6.4):
 ``∂m/∂d_ij = m² w_i / (N W_j d_ij²)``, zero for a saturated pair.
 
 :func:`harmonic_metric` is the vectorised reference on a distance table; :func:`pair_term` is the

@@ -1,4 +1,4 @@
-"""Parameters of the full-body avoidance signal (paper eqs. 11-14, spec Secs. 2, 7 and 11)."""
+"""Parameters of the full-body avoidance signal (paper eqs. 11-14, docs/algorithm.md §6)."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ from pliant.errors import ConfigError
 LawName = Literal["B'", "A", "L"]
 #: Law codes used inside the numba kernel.
 LAW_CODES: dict[str, int] = {"B'": 0, "A": 1, "L": 2}
-#: Self-collision pairs (1-based capsule indices C1..C6, spec Sec. 2.5): upper arm {C1, C2} vs hand {C5, C6}.
+#: Self-collision pairs (1-based capsule indices C1..C6, docs/algorithm.md §6.7): upper arm {C1, C2} vs hand {C5, C6}.
 DEFAULT_SELF_PAIRS: tuple[tuple[int, int], ...] = ((1, 5), (1, 6), (2, 5), (2, 6))
 
 
@@ -22,7 +22,7 @@ class AvoidanceParams:
     Attributes:
         kappa: Gain κ of eq. (14) (its unit depends on the law) [paper: 8].
         rho: Reference level ρ of the metric and saturation distance d_max [m] [paper: 0.38].
-        d_min: Distance floor that keeps m > 0 at and inside contact [m] (spec Sec. 2.2). It applies to the
+        d_min: Distance floor that keeps m > 0 at and inside contact [m] (docs/algorithm.md §6.2). It applies to the
             scaled distance ``d'`` below, so a pair with a shorter influence distance is floored at the
             physical distance ``d_min · influence / ρ`` (the floor is a numerical guard, not a clearance).
         influence: Influence distance of spheres and capsules [m]; ``None`` means ρ. A pair's distance is
@@ -32,10 +32,10 @@ class AvoidanceParams:
             (the printed eq. 14, one-sided; reproduction only: its denominator can turn negative).
         lambda_c: Regulariser λ_c of law A, in the units of ||q̇_c|| = ||∂m/∂q|| [m/rad].
         velocity_fraction: q̇_obs is scaled uniformly so that ``|q̇_obs,k| <= fraction * limit_k``.
-        self_collision: Add the robot's own capsules as virtual obstacles (spec Sec. 2.5).
+        self_collision: Add the robot's own capsules as virtual obstacles (docs/algorithm.md §6.7).
         self_pairs: Unordered capsule pairs (1-based) used when ``self_collision`` is on.
         obstacle_slots: Fixed number of obstacle slots N of eq. (11); absent slots count as H = ρ so that m
-            does not jump when obstacles appear (spec Sec. 2.1). 0 means N = number of obstacles present.
+            does not jump when obstacles appear (docs/algorithm.md §6.3). 0 means N = number of obstacles present.
         saturation: ``"hard"`` (``min(d, ρ)``, default) or ``"soft"`` (softplus with steepness ``beta``).
         beta: Steepness of the soft saturation [1/m].
         max_task_speed: Bound on the translational speed the avoidance adds to the DMP reference,

@@ -11,18 +11,7 @@ from numpy.typing import ArrayLike
 
 from pliant._types import FloatArray
 from pliant._validate import as_array
-from pliant.avoidance._kernels import (
-    N_SCALARS,
-    S_BEST_I,
-    S_BEST_J,
-    S_CONTACT,
-    S_DMIN,
-    S_DROPPED,
-    S_M,
-    S_PRINTED,
-    S_SAT,
-    avoidance_kernel,
-)
+from pliant.avoidance._kernels import KernelParams, Workspace, avoidance_kernel
 from pliant.avoidance.params import AvoidanceParams
 from pliant.errors import ConfigError, ShapeError
 from pliant.geometry.obstacles import Obstacles
@@ -31,6 +20,8 @@ from pliant.robot.kinematics import Kinematics
 _EMPTY2 = np.zeros((0, 0))
 _EMPTY3 = np.zeros((0, 0, 0))
 _NO_PAIRS = np.zeros((0, 3), np.int64)
+#: What :meth:`AvoidanceField.kernel_args` returns: the plain-tuple forms of the kernel's four structures.
+KernelArgs = tuple[tuple[Any, ...], tuple[Any, ...], tuple[Any, ...], tuple[Any, ...]]
 
 
 @dataclass(frozen=True, slots=True)
@@ -87,7 +78,7 @@ class PairTable:
 class AvoidanceField:
     """Computes the avoidance signal every tick with preallocated buffers (one numba call).
 
-    Holds the previous tick's normals for the coincident-point fallback of spec Sec. 3.1.
+    Holds the previous tick's normals for the coincident-point fallback of docs/algorithm.md §6.1.
 
     Args:
         params: Avoidance parameters.
@@ -103,51 +94,60 @@ class AvoidanceField:
             raise ConfigError(f"velocity_limits: expected positive limits [rad/s], got {lim}")
         self.params = params
         self.velocity_limits = lim.copy()
-        self._vmax = np.ascontiguousarray(params.velocity_fraction * lim)
-        self._fp = np.array(
-            [
-                params.rho,
-                params.d_min,
-                params.kappa,
-                params.lambda_c,
-                params.default_influence,
-                params.beta,
-                float(params.law_code),
-                float(params.obstacle_slots),
-                1.0 if params.saturation == "soft" else 0.0,
-                math.inf if params.max_task_speed is None else float(params.max_task_speed),
-            ]
-        )
         self._n = lim.shape[0]
         self._C = -1
-        self._pairs = _NO_PAIRS
         self._self_rows: tuple[int, ...] = ()
-        self._out = np.zeros(0)
-        self._prev = np.zeros((0, 0, 3))
+        self._params_args: tuple[Any, ...] = ()
+        self._work = Workspace(*(np.zeros(0),) * 9)
+        self._work_args: tuple[Any, ...] = ()
 
     def _setup(self, c: int) -> None:
-        """(Re)allocate the buffers for C capsules and build the self-collision pair list."""
-        n = self._n
+        """(Re)build the parameters and the buffers for C capsules, with the self-collision pair list."""
+        p, n = self.params, self._n
         self._C = c
-        self._out = np.zeros(2 * n + 6 + c + N_SCALARS)
-        o = self._out
-        self._views = (o[0:n], o[n : 2 * n], o[2 * n : 2 * n + 6], o[2 * n + 6 : 2 * n + 6 + c])
-        self._s0 = 2 * n + 6 + c
-        if self.params.self_collision:
-            pairs = [(a - 1, b - 1) if a < b else (b - 1, a - 1) for a, b in self.params.self_pairs]
-            if max(max(p) for p in pairs) >= c:
-                raise ConfigError(f"self_pairs: expected capsule indices <= {c}, got {self.params.self_pairs}")
+        pairs_arr = _NO_PAIRS
+        self._self_rows = ()
+        if p.self_collision:
+            pairs = [(a - 1, b - 1) if a < b else (b - 1, a - 1) for a, b in p.self_pairs]
+            if max(max(q) for q in pairs) >= c:
+                raise ConfigError(f"self_pairs: expected capsule indices <= {c}, got {p.self_pairs}")
             cols = sorted({b for _, b in pairs})
-            self._pairs = np.array([(a, b, cols.index(b)) for a, b in pairs], np.int64)
+            pairs_arr = np.array([(a, b, cols.index(b)) for a, b in pairs], np.int64)
             self._self_rows = tuple(cols)
-        else:
-            self._pairs, self._self_rows = _NO_PAIRS, ()
+        prm = KernelParams(
+            rho=float(p.rho),
+            d_min=float(p.d_min),
+            kappa=float(p.kappa),
+            lambda_c=float(p.lambda_c),
+            influence=float(p.default_influence),
+            beta=float(p.beta),
+            law=int(p.law_code),
+            slots=float(p.obstacle_slots),
+            soft=p.saturation == "soft",
+            max_task_speed=math.inf if p.max_task_speed is None else float(p.max_task_speed),
+            velocity_bound=np.ascontiguousarray(p.velocity_fraction * self.velocity_limits),
+            self_pairs=pairs_arr,
+        )
+        self._params_args = tuple(prm)
+        self._work = Workspace(
+            prev_normals=np.zeros((0, c, 3)),
+            acc=np.zeros((2 * c, 3)),
+            column_weight=np.zeros(len(self._self_rows)),
+            dm_dq=np.zeros(n),
+            dq_obs=np.zeros(n),
+            v_obs=np.zeros(6),
+            capsule_min=np.zeros(c),
+            distance=_EMPTY2,
+            gradient=_EMPTY3,
+        )
+        self._work_args = tuple(self._work)
 
     def kernel_args(
         self, kin: Kinematics, ob: Obstacles, d_tab: FloatArray = _EMPTY2, g_tab: FloatArray = _EMPTY3
-    ) -> tuple[Any, ...]:
-        """The arguments of :func:`avoidance_kernel` for this tick, with the field's buffers sized for them
-        (benchmarks time the bare kernel with these). Non-empty ``d_tab``/``g_tab`` also get the pair table."""
+    ) -> KernelArgs:
+        """The arguments of :func:`~pliant.avoidance._kernels.avoidance_kernel` for this tick: ``(capsules,
+        obstacles, params, workspace)`` as plain tuples, with the field's buffers sized for them (benchmarks time
+        the bare kernel with these). Non-empty ``d_tab``/``g_tab`` (C, columns[, n]) also get the pair table."""
         caps = kin.capsules
         c = caps.A.shape[0]
         if c != self._C:
@@ -156,15 +156,19 @@ class AvoidanceField:
             raise ShapeError(f"capsule Jacobians: expected {self._n} joints, got {caps.J_A.shape[2]}")
         cols = ob.sphere_centers.shape[0] + ob.plane_points.shape[0] + ob.capsule_A.shape[0]
         cols += len(self._self_rows)
-        if self._prev.shape[0] != c or self._prev.shape[1] != cols:
-            self._prev = np.zeros((c, cols, 3))  # obstacle set changed: forget old normals
-        return (
-            caps.A, caps.B, caps.J_A, caps.J_B, caps.radius, caps.weight, kin.J,
+        if self._work.prev_normals.shape[0] != cols:  # obstacle set changed: forget old normals
+            self._work = self._work._replace(prev_normals=np.zeros((cols, c, 3)))
+            self._work_args = tuple(self._work)
+        work = self._work_args
+        if d_tab.shape[0]:
+            work = tuple(self._work._replace(distance=d_tab, gradient=g_tab))
+        capsules = (caps.A, caps.B, caps.J_A, caps.J_B, caps.radius, caps.weight, kin.J)  # CapsuleSet order
+        obstacles = (
             ob.sphere_centers, ob.sphere_radii, ob.sphere_velocities,
             ob.plane_points, ob.plane_normals, ob.plane_influence,
             ob.capsule_A, ob.capsule_B, ob.capsule_radii,
-            self._pairs, self._fp, self._vmax, self._prev, self._out, d_tab, g_tab,
-        )  # fmt: skip
+        )  # fmt: skip  # ObstacleRows order
+        return capsules, obstacles, self._params_args, work
 
     def evaluate(self, kin: Kinematics, obstacles: Obstacles) -> AvoidanceSignal:
         """The avoidance signal for this tick (distances, eqs. 11-13, eq. 14, eq. 6).
@@ -178,22 +182,20 @@ class AvoidanceField:
         Returns:
             The signal; its arrays are fresh copies (the field's buffers are reused next tick).
         """
-        avoidance_kernel(*self.kernel_args(kin, obstacles))
-        o, s0 = self._out, self._s0
-        dm, dq, v, cm = self._views
-        bi, bj = int(o[s0 + S_BEST_I]), int(o[s0 + S_BEST_J])
+        m, d_min, bi, bj, printed, sat, contact, dropped, _, _ = avoidance_kernel(*self.kernel_args(kin, obstacles))
+        w = self._work
         return AvoidanceSignal(
-            float(o[s0 + S_M]),
-            dm.copy(),
-            dq.copy(),
-            v.copy(),
-            float(o[s0 + S_DMIN]),
+            m,
+            w.dm_dq.copy(),
+            w.dq_obs.copy(),
+            w.v_obs.copy(),
+            d_min,
             self._closest(bi, bj, obstacles),
-            cm.copy(),
-            int(o[s0 + S_DROPPED]),
-            float(o[s0 + S_PRINTED]),
-            bool(o[s0 + S_CONTACT] > 0.0),
-            bool(o[s0 + S_SAT] > 0.0),
+            w.capsule_min.copy(),
+            dropped,
+            printed,
+            contact,
+            sat,
         )
 
     def pair_table(self, kin: Kinematics, obstacles: Obstacles) -> PairTable:

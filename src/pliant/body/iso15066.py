@@ -3,7 +3,7 @@
 The numbers live in one data file, ``body/data/iso15066.yaml`` (Tables A.2 and A.3, with the citation);
 this module only loads and exposes them. The transient-contact energy model of Annex A is
 :func:`max_relative_speed`. These are thresholds for reporting simulated contacts, not a certified safety
-function (spec ``safety.md`` §A1).
+function (docs/safety.md §1).
 """
 
 from __future__ import annotations
@@ -19,7 +19,7 @@ import yaml
 
 from pliant.errors import ConfigError
 
-#: Moving mass of the KUKA LBR iiwa 14 R820, links 1-7 (base excluded) [kg] (spec safety.md §A1).
+#: Moving mass of the KUKA LBR iiwa 14 R820, links 1-7 (base excluded) [kg] (docs/safety.md §1.2).
 IIWA14_MOVING_MASS = 25.6
 
 #: Pressure unit conversion: 1 N/cm² = 1e4 Pa.

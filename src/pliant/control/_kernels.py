@@ -1,4 +1,4 @@
-"""numba kernels of the control law: impedance (eq. 5) and dynamically consistent nullspace (eqs. 7-10).
+"""numba kernels of the control law: impedance (eq. 5), dynamically consistent nullspace (eqs. 7-10), safety checks.
 
 Numerics only; the validated, documented API is in ``impedance.py`` and ``nullspace.py``.
 """
@@ -12,12 +12,13 @@ from pliant.geometry._kernels import quat_error_into, quat_to_rotmat_into
 
 
 @njit(cache=True)
-def task_torque(Q, J, dq, dy, Q_d, w_d, p, y, K, D, band, e, e_v, F, tau):
+def task_torque(Q, J, dq, dy, Q_d, w_d, p, y, K, D, band, eo_prev, e, e_v, F, tau):
     """Cartesian impedance wrench F = -K e - D e_v and tau = J^T F (paper eq. 5 without inertia shaping).
 
-    e = [p - y; 2 log(Q conj(Q_d))], e_v = [J_v dq - dy; J_w dq - R_e w_d] with R_e = R R_d^T (spec Sec. 5.1).
-    On entry ``e`` holds the previous tick's error: within ``band`` [rad] of a half turn the orientation error
-    stays on the branch it came from (|e_o| up to pi + band) instead of flipping to the other shortest path.
+    e = [p - y; 2 log(Q conj(Q_d))], e_v = [J_v dq - dy; J_w dq - R_e w_d] with R_e = R R_d^T
+    (docs/algorithm.md §4.1). ``eo_prev`` holds the previous tick's orientation error (and receives this one's):
+    within ``band`` [rad] of a half turn the orientation error stays on the branch it came from (|e_o| up to
+    pi + band) instead of flipping to the other shortest path (docs/algorithm.md §4.4).
     """
     n = J.shape[1]
     R = np.empty((3, 3))
@@ -27,9 +28,9 @@ def task_torque(Q, J, dq, dy, Q_d, w_d, p, y, K, D, band, e, e_v, F, tau):
     eo = np.empty(3)
     quat_error_into(Q, Q_d, eo)  # e_o = 2 log(Q conj(Q_d)), shortest path: Q and -Q give the same e_o
     th = np.sqrt(eo[0] * eo[0] + eo[1] * eo[1] + eo[2] * eo[2])
-    th_prev = np.sqrt(e[3] * e[3] + e[4] * e[4] + e[5] * e[5])
+    th_prev = np.sqrt(eo_prev[0] * eo_prev[0] + eo_prev[1] * eo_prev[1] + eo_prev[2] * eo_prev[2])
     near_half_turn = band > 0.0 and th > np.pi - band and th_prev > np.pi - band
-    if near_half_turn and eo[0] * e[3] + eo[1] * e[4] + eo[2] * e[5] < 0.0:
+    if near_half_turn and eo[0] * eo_prev[0] + eo[1] * eo_prev[1] + eo[2] * eo_prev[2] < 0.0:
         # The rotation crossed the half turn since the last tick: the same rotation as (th - 2 pi) about the
         # same axis, which continues the previous error (hysteresis; depends on the rotation, not on Q's sign).
         f = (th - 2.0 * np.pi) / th
@@ -41,6 +42,7 @@ def task_torque(Q, J, dq, dy, Q_d, w_d, p, y, K, D, band, e, e_v, F, tau):
     for r in range(3):
         e[r] = p[r] - y[r]
         e[3 + r] = eo[r]
+        eo_prev[r] = eo[r]
     for r in range(6):
         acc = 0.0
         for k in range(n):
@@ -93,7 +95,7 @@ def _det6_without(J, skip):
 def null_vector(J, z):
     """Unit null vector of a 6 x 7 Jacobian.
 
-    By Cramer's rule z_k is proportional to (-1)^k det(J without column k) (spec Sec. 5.2); these 7 small
+    By Cramer's rule z_k is proportional to (-1)^k det(J without column k) (docs/algorithm.md §5.3); these 7 small
     determinants cost ~1 us against ~6 us for an SVD. Near a rank drop all minors vanish and the null
     space becomes 2-D, so the SVD (exact there) takes over.
     """
@@ -155,7 +157,7 @@ def nullspace_torque(J, M, dq, dq_obs, d_n, unit_basis, Z, tau):
     """tau_n = -N^T D_N N (dq - dq_obs), N = (Z M Z^T)^-1 Z M (paper eqs. 7-10), r = 1.
 
     Z = z^T / z_k* with k* = argmax |z_k| (the paper's [-J_r^T J_m^-T, I] with J_r the best-conditioned
-    column, spec Sec. 5.2), or the unit null vector when ``unit_basis``. Returns k* (0-based).
+    column, docs/algorithm.md §5.3), or the unit null vector when ``unit_basis``. Returns k* (0-based).
     """
     n = J.shape[1]
     z = np.empty(n)
@@ -203,6 +205,54 @@ def joint_limit_torque(q, dq, lower, upper, margin, stiffness, damping, tau):
 
 
 @njit(cache=True)
+def _beyond(a, bound):
+    """True when a finite entry of ``a`` (any shape) exceeds ``bound`` in magnitude (NaN/inf rows are not judged)."""
+    for v in a.flat:
+        x = abs(v)
+        if x > bound and x < np.inf:
+            return True
+    return False
+
+
+@njit(cache=True)
+def _above(a, bound):
+    """True when a finite entry of the 1-D ``a`` exceeds ``bound`` (negative radii are the kernel's to drop)."""
+    for v in a:
+        if v > bound and v < np.inf:
+            return True
+    return False
+
+
+@njit(cache=True)
+def observation_check(sc, sr, sv, pp, pn, pinf, ca, cb, cr, bound):
+    """Plausibility of one obstacle observation (docs/algorithm.md §7.3).
+
+    Returns 0: consistent row counts and every finite value within ``+-bound``; 1: row counts or widths that do
+    not match; 2: a finite coordinate, radius, influence or speed beyond ``bound`` (not a measurement of a
+    workcell: a corrupt message); radii and influences are judged by value, coordinates and speeds by magnitude.
+    Non-finite entries and negative radii are left to the avoidance kernel, which drops their rows.
+    """
+    if sc.ndim != 2 or sv.ndim != 2 or pp.ndim != 2 or pn.ndim != 2 or ca.ndim != 2 or cb.ndim != 2:
+        return 1
+    if sr.ndim != 1 or pinf.ndim != 1 or cr.ndim != 1:
+        return 1
+    ns, npl, nk = sc.shape[0], pp.shape[0], ca.shape[0]
+    if sc.shape[1] != 3 or sv.shape[1] != 3 or pp.shape[1] != 3 or pn.shape[1] != 3:
+        return 1
+    if ca.shape[1] != 3 or cb.shape[1] != 3:
+        return 1
+    if sr.shape[0] != ns or sv.shape[0] != ns or pn.shape[0] != npl or pinf.shape[0] != npl:
+        return 1
+    if cb.shape[0] != nk or cr.shape[0] != nk:
+        return 1
+    # One call per array (not a loop over a tuple: a tuple needs arrays of one type, and read-only or
+    # non-contiguous arrays are types of their own).
+    beyond = _beyond(sc, bound) or _above(sr, bound) or _beyond(sv, bound) or _beyond(pp, bound)
+    beyond = beyond or _beyond(pn, bound) or _above(pinf, bound) or _beyond(ca, bound) or _beyond(cb, bound)
+    return 2 if beyond or _above(cr, bound) else 0
+
+
+@njit(cache=True)
 def state_check(q, dq, lower, upper, margin, dq_max):
     """0: plausible; 1: a NaN/inf in q or dq; 2: q beyond its limits +- margin or |dq| > dq_max."""
     code = 0
@@ -212,3 +262,15 @@ def state_check(q, dq, lower, upper, margin, dq_max):
         if not (lower[k] - margin <= q[k] <= upper[k] + margin) or abs(dq[k]) > dq_max[k]:
             code = 2
     return code
+
+
+@njit(cache=True)
+def all_finite2(a, b):
+    """True when every entry of the 1-D arrays ``a`` and ``b`` is finite."""
+    for k in range(a.shape[0]):
+        if not np.isfinite(a[k]):
+            return False
+    for k in range(b.shape[0]):
+        if not np.isfinite(b[k]):
+            return False
+    return True

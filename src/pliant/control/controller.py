@@ -1,4 +1,9 @@
-"""The whole control scheme of the paper's Fig. 1, one tick at a time (hardware-agnostic, no MuJoCo)."""
+"""The whole control scheme of the paper's Fig. 1, one tick at a time (hardware-agnostic, no MuJoCo).
+
+Each stage returns what it computed as a value (the safety layer's verdicts and shaped torque, the impedance's and
+the nullspace's records); the controller combines them top to bottom and keeps only its own state (the task
+index, the last accepted obstacle observation, the gravity torque for a hold). docs/algorithm.md §1.5.
+"""
 
 from __future__ import annotations
 
@@ -10,14 +15,15 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from pliant._types import FloatArray
+from pliant._validate import as_array
 from pliant.avoidance.params import AvoidanceParams
 from pliant.avoidance.signal import AvoidanceField, AvoidanceSignal
 from pliant.body.flags import SafetyFlag
-from pliant.control._kernels import joint_limit_torque
+from pliant.control._kernels import all_finite2, joint_limit_torque
 from pliant.control.impedance import ImpedanceLaw
 from pliant.control.nullspace import NullspaceDamping
 from pliant.control.params import ControllerParams, SafetyParams
-from pliant.control.safety import SafetyLayer
+from pliant.control.safety import SafetyLayer, StateVerdict
 from pliant.control.state import RobotState
 from pliant.dmp.reference import Reference
 from pliant.dmp.virtual import VirtualDMP
@@ -30,7 +36,9 @@ MovingGoal = Callable[[float], tuple[FloatArray, FloatArray]]
 
 _NO_OBSTACLES = Obstacles()
 _DROPPED = int(SafetyFlag.OBSTACLES_DROPPED)
+_PAUSED = int(SafetyFlag.DMP_PAUSED)
 _GOAL_NONFINITE = int(SafetyFlag.GOAL_NONFINITE)
+_FAULT = int(SafetyFlag.FAULT)
 
 
 @dataclass(frozen=True, slots=True)
@@ -55,6 +63,8 @@ class ControlOutput:
         dmp_index: Index of the active DMP in the task sequence.
         nullspace_column: 0-based column k* chosen for Z (-1 when unused).
         goal: The active movement's position goal this tick [m] (moving for a conveyor goal).
+        obstacles_rejected: Obstacle observations rejected as a whole since the last reset (not an
+            ``Obstacles``, a bad time stamp, values beyond the physical bound, or a non-finite avoidance signal).
     """
 
     t: float
@@ -72,6 +82,7 @@ class ControlOutput:
     dmp_index: int
     nullspace_column: int
     goal: FloatArray
+    obstacles_rejected: int = 0
 
     @property
     def faulted(self) -> bool:
@@ -83,23 +94,27 @@ def _frozen(a: FloatArray) -> FloatArray:
     return a
 
 
-def _finite_vec(v: object) -> bool:
-    """A finite real 3-vector (a goal position or velocity); False for anything else, never raises."""
+def _vec3(v: object) -> FloatArray | None:
+    """``v`` as a finite real float64 3-vector, or ``None`` for anything else (never raises)."""
     try:
         a = np.asarray(v)
-        return a.shape == (3,) and a.dtype.kind in "fiu" and math.isfinite(float(a[0]) + float(a[1]) + float(a[2]))
-    except (TypeError, ValueError, OverflowError):
-        return False
+        if a.shape != (3,) or a.dtype.kind not in "fiu":
+            return None
+        a = a.astype(np.float64, copy=False)
+        return a if math.isfinite(float(a[0]) + float(a[1]) + float(a[2])) else None
+    except Exception:  # a user callable's return value: whatever np.asarray or float() raises
+        return None
 
 
 class Controller:
     """Virtual DMP -> Cartesian impedance + nullspace avoidance -> safety layer (paper Fig. 1).
 
-    Per tick (DESIGN.md): update the model once; e_p = p - y; obstacles -> q_dot_obs (eqs. 11-14) and
-    v_obs = J q_dot_obs (eq. 6); torque from the *current* reference (eq. 5) plus the nullspace torque
-    (eqs. 7-10) and gravity; the safety layer shapes it; then the DMP advances one step with tau(e_p) and
-    v_obs (eqs. 1-4, 15). A task may be a sequence of DMPs: when one is done the next starts from the
-    current reference.
+    One tick (docs/algorithm.md §1.5): the safety layer checks the state; the model is updated once;
+    e_p = p - y; the obstacle observation is checked and aged, and the avoidance field gives q_dot_obs
+    (eqs. 11-14) and v_obs = J q_dot_obs (eq. 6); the torque follows the *current* reference (eq. 5) plus the
+    nullspace torque (eqs. 7-10) and gravity; the safety layer shapes it; then the DMP advances one step with
+    tau(e_p), v_obs and this tick's goal (eqs. 1-4, 15). A task may be a sequence of DMPs: when one is done
+    the next starts from the current reference.
 
     Args:
         robot: The controller's model.
@@ -108,8 +123,13 @@ class Controller:
         avoidance: Avoidance parameters (``None``: no avoidance).
         safety: Safety-layer parameters.
         dt: Control period [s].
-        goals: Optional position goal per DMP: ``None`` keeps the demonstrated goal, an array [m] is a fixed
-            goal, a callable ``t -> (g, dg)`` [m, m/s] is a moving goal (eq. 15), evaluated every tick.
+        goals: The one door for goals, one entry per DMP: ``None`` keeps the demonstrated goal, an array [m] is a
+            fixed goal, a callable ``t -> (g, dg)`` [m, m/s] is a moving goal (eq. 15), evaluated inside every
+            :meth:`step` at the state's time.
+
+    Raises:
+        ConfigError: a bad control period, no DMP, or a goal list of the wrong length or with a malformed
+            fixed goal.
     """
 
     def __init__(
@@ -128,12 +148,13 @@ class Controller:
         self.dmps = [dmps] if isinstance(dmps, VirtualDMP) else list(dmps)
         if not self.dmps:
             raise ConfigError("dmps: expected at least one DMP")
-        self.goals = list(goals) if goals is not None else [None] * len(self.dmps)
-        if len(self.goals) != len(self.dmps):
-            raise ConfigError(f"goals: expected {len(self.dmps)} entries (one per DMP), got {len(self.goals)}")
+        goal_list = list(goals) if goals is not None else [None] * len(self.dmps)
+        if len(goal_list) != len(self.dmps):
+            raise ConfigError(f"goals: expected {len(self.dmps)} entries (one per DMP), got {len(goal_list)}")
+        self.goals: list[FloatArray | MovingGoal | None] = [self._fixed_goal(i, g) for i, g in enumerate(goal_list)]
         self.params = params or ControllerParams()
         self.dt = float(dt)
-        self.impedance = ImpedanceLaw(self.params, robot.pin_model, robot.flange_frame_id)
+        self.impedance = ImpedanceLaw(self.params, robot)
         self.nullspace = NullspaceDamping(self.params.nullspace_damping, self.params.nullspace_basis)
         use_avoid = avoidance is not None and self.params.use_avoidance
         self.avoidance = AvoidanceField(avoidance, robot.velocity_limit) if use_avoid and avoidance else None
@@ -150,10 +171,23 @@ class Controller:
         self._nan4 = _frozen(np.full(4, np.nan))
         self._last_obstacles = _NO_OBSTACLES
         self._obstacles_received: float | None = None
+        self._previous: tuple[Obstacles, float | None] = (_NO_OBSTACLES, None)
+        #: Obstacle observations rejected as a whole since the last reset, and the last reason.
+        self.obstacles_rejected = 0
+        self.last_rejection = ""
         self._started = False
         self._jl_margin = self.params.joint_limit_margin
         self._tau_jl = np.zeros(robot.dof)
         self._g_hold: FloatArray | None = None
+
+    @staticmethod
+    def _fixed_goal(index: int, goal: ArrayLike | MovingGoal | None) -> FloatArray | MovingGoal | None:
+        if goal is None or callable(goal):
+            return goal
+        try:
+            return as_array(goal, (3,), f"goals[{index}]")
+        except PliantError as exc:
+            raise ConfigError(str(exc)) from exc
 
     @property
     def dmp(self) -> VirtualDMP:
@@ -166,7 +200,12 @@ class Controller:
         return self.index == len(self.dmps) - 1 and self.dmp.done
 
     def reset(self, state: RobotState) -> None:
-        """Start the task at the robot's measured pose (y(0) = p(0), e_Q(0) from Q(0)); clear the safety latch."""
+        """Start the task at the robot's measured pose (y(0) = p(0), e_Q(0) from Q(0)); clear the safety latch.
+
+        Raises:
+            ShapeError, NonFiniteError: the state is not a finite (n,) measurement.
+            ConfigError: the first movement's goal callable fails.
+        """
         kin = self.robot.update(state.q, state.dq)
         self.index = 0
         try:
@@ -179,72 +218,100 @@ class Controller:
         self._g_hold = kin.g
         self._last_obstacles = _NO_OBSTACLES
         self._obstacles_received = None
+        self._previous = (_NO_OBSTACLES, None)
+        self.obstacles_rejected = 0
+        self.last_rejection = ""
         self._started = True
 
     def movement_goal(self, index: int, t: float) -> tuple[FloatArray | None, FloatArray | None]:
-        """(goal position, goal velocity) of movement ``index`` at time ``t``; (None, None) = demonstrated."""
+        """(goal position, goal velocity) of movement ``index`` at time ``t``; (None, None) = demonstrated.
+
+        Raises:
+            Exception: whatever a moving-goal callable raises.
+        """
         goal = self.goals[index]
         if goal is None:
             return None, None
         if callable(goal):
             g, dg = goal(t)
             return np.asarray(g, dtype=float), np.asarray(dg, dtype=float)
-        return np.asarray(goal, dtype=float), None
+        return goal, None
 
-    def step(
-        self,
-        state: RobotState | None,
-        obstacles: Obstacles | None = None,
-        goal_p: FloatArray | None = None,
-        dgoal_p: FloatArray | None = None,
-    ) -> ControlOutput:
-        """One control tick.
+    def step(self, state: RobotState | None, obstacles: Obstacles | None = None) -> ControlOutput:
+        """One control tick (paper Fig. 1; docs/algorithm.md §1.5).
 
         Args:
             state: The measured robot state, or ``None`` for a lost packet.
-            obstacles: What perception sees now (rows with NaN are dropped and counted). ``None`` means no new
-                observation this tick: the last one is reused with its old time stamp, so the stale policy
-                (growing radii, then a DMP pause) applies. Pass ``Obstacles()`` for "nothing there".
-            goal_p: Current position goal [m] for a moving goal (eq. 15); ``None`` uses the movement's goal
-                given at construction (a callable is evaluated at ``state.t``).
-            dgoal_p: Goal velocity [m/s] (moving goal only).
+            obstacles: What perception sees now. ``None`` means no new observation this tick: the last one is
+                reused with its old time stamp, so the stale policy (growing radii, then a DMP pause) applies.
+                Pass ``Obstacles()`` for "nothing there". Rows with NaN/inf or a negative radius are dropped
+                and counted; an observation that is not an ``Obstacles``, has a time stamp that is not a finite
+                real number, or values beyond ``SafetyParams.obstacle_bound`` is rejected as a whole (flag
+                ``OBSTACLES_DROPPED``, counted in ``obstacles_rejected``) and the last observation stays.
 
         Returns:
-            The commanded torque and every term and diagnostic of the tick. Never raises on bad data:
-            a bad state, a goal callable that fails, or a singular solve in ``ideal`` mode holds the robot
-            and latches a fault.
+            The commanded torque and every term and diagnostic of the tick. After the first call it never
+            raises: a bad state, a goal callable that fails, or a singular solve in ``ideal`` mode holds the
+            robot and latches a fault; a bad observation is rejected.
+
+        Raises:
+            ConfigError: the first call has no state to reset at.
         """
         if not self._started:
             if state is None:
                 raise ConfigError("Controller.step: call reset(state) with a valid state first")
             self.reset(state)
-        safety = self.safety
         ref = self.dmp.reference
-        checked = safety.check_state(state)
-        if checked is None:
-            return self._hold(state, ref)
-        state = checked
-        kin = self.robot.update(state.q, state.dq)
+        # 1. State check (§7.1): a state the controller may use, or a hold.
+        verdict = self.safety.check_state(state)
+        flags = verdict.flags
+        if verdict.state is None:
+            return self._hold(verdict, ref, flags)
+        t = verdict.state.t
+        # 2. Model update (§2.6).
+        kin = self.robot.update(verdict.state.q, verdict.state.dq)
         self._g_hold = kin.g
-        twist = kin.J @ kin.dq
+        # 3. Tracking errors of the DMP coupling (§4.1).
         e_p = kin.p - ref.y
-        de_p = twist[:3] - ref.dy
-        if obstacles is not None:
-            self._last_obstacles, self._obstacles_received = obstacles, state.t
-        obs, pause = safety.filter_obstacles(self._last_obstacles, state.t, self._obstacles_received)
-        signal = self.avoidance.evaluate(kin, obs) if self.avoidance is not None else None
+        de_p = kin.twist[:3] - ref.dy
+        # 4. Obstacles (§7.3): accept or reject this tick's observation, then age the one in force.
+        arrived = False
+        if obstacles is self._last_obstacles:  # the observation in force again (already accepted): it arrived now
+            self._obstacles_received = t
+        elif obstacles is not None:
+            arrived, bits = self._observe(obstacles, t)
+            flags |= bits
+        view = self.safety.filter_obstacles(self._last_obstacles, t, self._obstacles_received)
+        flags |= view.flags
+        pause = view.pause
+        # 5. Avoidance (eqs. 6, 11-14; §6).
+        signal = None
+        if self.avoidance is not None:
+            try:
+                signal = self.avoidance.evaluate(kin, view.obstacles)
+            except Exception as exc:  # arrays the check could not judge (an unvalidated Obstacles.trusted)
+                flags |= self._reject(t, f"avoidance rejected the arrays: {type(exc).__name__}", arrived) | _PAUSED
+                pause = True
+        dq_obs, v_obs = self._zero, self._zero6
         if signal is not None:
             if signal.dropped:
-                safety.flags |= _DROPPED
-            dq_obs, v_obs = signal.dq_obs, signal.v_obs
-        else:
-            dq_obs, v_obs = self._zero, self._zero6
+                flags |= _DROPPED
+            if all_finite2(signal.dq_obs, signal.v_obs):
+                dq_obs, v_obs = signal.dq_obs, signal.v_obs
+            else:  # never reached with bounded rows; if geometry fails, drop the observation, not the robot
+                flags |= self._reject(t, "non-finite avoidance signal", arrived) | _PAUSED
+                pause, signal = True, None
+        # 6. Impedance (eq. 5, §4) + nullspace (eqs. 7-10, §5) + soft joint limits (§5.5).
         try:
-            tau_task = self.impedance.torque(kin, ref.y, ref.dy, ref.ddy, ref.Q_d, ref.w_d, ref.dw_d)
+            imp = self.impedance.torque(kin, ref.y, ref.dy, ref.ddy, ref.Q_d, ref.w_d, ref.dw_d)
         except np.linalg.LinAlgError as exc:  # ideal mode: a singular mass or task-inertia solve
-            safety.latch(f"impedance solve failed at t={state.t}: {exc}")
-            return self._hold(state, ref)
-        tau_null = self.nullspace.torque(kin, dq_obs) if self.params.use_nullspace else self._zero_out
+            flags |= self.safety.latch(f"impedance solve failed at t={t}: {exc}")
+            return self._hold(verdict, ref, flags)
+        if self.params.use_nullspace:
+            null = self.nullspace.torque(kin, dq_obs)
+            tau_null, column = null.tau, null.column
+        else:
+            tau_null, column = self._zero_out, -1
         if self._jl_margin > 0.0:
             lo, hi = self.robot.position_limits
             prm = self.params
@@ -254,36 +321,81 @@ class Controller:
             )  # fmt: skip
             if n_active:
                 tau_null = tau_null + self._tau_jl
-        tau_cmd = safety.limit(kin.g + tau_task + tau_null)
-        e_o = self.impedance.e[3:].copy()
+        # 7. Safety shaping (§7.2): finite check, saturation, rate limit.
+        shaped = self.safety.limit(kin.g + imp.tau + tau_null)
+        flags |= shaped.flags
+        # 8. DMP step (eqs. 1-4, 15; §3.8) with this tick's goal, unless paused or faulted.
         index = self.index
-        goal_error = ""
-        if goal_p is None and callable(self.goals[index]):
-            try:
-                goal_p, dgoal_p = self.movement_goal(index, state.t)
-            except Exception as exc:  # a user callable: whatever it raises must not escape the tick
-                goal_error, goal_p, dgoal_p = f"{type(exc).__name__}: {exc}", None, None
-        goal = goal_p if goal_p is not None else self.dmp.goal_p
-        if goal_error or not _finite_vec(goal) or (dgoal_p is not None and not _finite_vec(dgoal_p)):
-            safety.flags |= _GOAL_NONFINITE
-            safety.latch(f"non-finite or malformed goal at t={state.t}: {goal_error or (goal, dgoal_p)}")
+        if callable(self.goals[index]):
+            goal, goal_p, dgoal_p, bits = self._moving_goal(t)
+            flags |= bits
+        else:
             goal, goal_p, dgoal_p = self.dmp.goal_p, None, None
-        if not pause and not safety.fault:
-            try:
-                self.dmp.step(self.dt, e_p, de_p, v_obs, goal_p=goal_p, dgoal_p=dgoal_p)
-            except PliantError as exc:  # never let bad data escape the control step: hold instead
-                safety.latch(f"DMP step rejected its input at t={state.t}: {exc}")
-            else:
-                try:
-                    self._advance_task(state.t, kin.p, goal)
-                except Exception as exc:  # the next movement's goal callable, or a bad goal for its reset
-                    safety.flags |= _GOAL_NONFINITE
-                    safety.latch(f"starting movement {self.index + 1} failed at t={state.t}: {exc!r}")
-        flags = safety.flags
+        if not (pause or flags & _FAULT):
+            flags |= self._advance(t, kin.p, e_p, de_p, v_obs, goal, goal_p, dgoal_p)
+        # 9. Output.
         return ControlOutput(
-            state.t, tau_cmd, _frozen(kin.g.view()), tau_task, tau_null, e_p, e_o, kin.p, kin.Q, ref, signal, flags,
-            index, self.nullspace.column, goal,
+            t, shaped.tau, _frozen(kin.g.view()), imp.tau, tau_null, e_p, imp.e_o, kin.p, kin.Q, ref, signal, flags,
+            index, column, goal, self.obstacles_rejected,
         )  # fmt: skip
+
+    # -- stages of the tick ----------------------------------------------------------------------
+    def _observe(self, obstacles: object, t: float) -> tuple[bool, int]:
+        """Take this tick's new observation if the safety layer accepts it: (arrived, flags)."""
+        reason = self.safety.check_obstacles(obstacles)
+        if reason:
+            return False, self._reject(t, reason, False)
+        assert isinstance(obstacles, Obstacles)  # check_obstacles accepts nothing else
+        self._previous = (self._last_obstacles, self._obstacles_received)
+        self._last_obstacles, self._obstacles_received = obstacles, t
+        return True, 0
+
+    def _reject(self, t: float, reason: str, arrived: bool) -> int:
+        """Count a rejected observation; forget it if it arrived this tick (the previous one stays in force)."""
+        self.obstacles_rejected += 1
+        self.last_rejection = f"t={t}: {reason}"
+        if arrived:
+            self._last_obstacles, self._obstacles_received = self._previous
+        return _DROPPED
+
+    def _moving_goal(self, t: float) -> tuple[FloatArray, FloatArray | None, FloatArray | None, int]:
+        """(goal for the output, goal_p and dgoal_p for the DMP, flags) of the active moving goal at ``t``."""
+        source = self.goals[self.index]
+        assert callable(source)
+        g_raw: object = None
+        dg_raw: object = None
+        try:
+            g_raw, dg_raw = source(t)
+            error = ""
+        except Exception as exc:  # a user callable: whatever it raises must not escape the tick
+            error = f"{type(exc).__name__}: {exc}"
+        g, dg = _vec3(g_raw), _vec3(dg_raw)
+        if g is None or dg is None:
+            reason = f"non-finite or malformed goal at t={t}: {error or (g_raw, dg_raw)}"
+            return self.dmp.goal_p, None, None, _GOAL_NONFINITE | self.safety.latch(reason)
+        return g, g, dg, 0
+
+    def _advance(
+        self,
+        t: float,
+        p: FloatArray,
+        e_p: FloatArray,
+        de_p: FloatArray,
+        v_obs: FloatArray,
+        goal: FloatArray,
+        goal_p: FloatArray | None,
+        dgoal_p: FloatArray | None,
+    ) -> int:
+        """Step the DMP and start the next movement when this one is done; returns flags (a latched fault)."""
+        try:
+            self.dmp.step(self.dt, e_p, de_p, v_obs, goal_p=goal_p, dgoal_p=dgoal_p)
+        except PliantError as exc:  # never let bad data escape the control step: hold instead
+            return self.safety.latch(f"DMP step rejected its input at t={t}: {exc}")
+        try:
+            self._advance_task(t, p, goal)
+        except Exception as exc:  # the next movement's goal callable, or a bad goal for its reset
+            return _GOAL_NONFINITE | self.safety.latch(f"starting movement {self.index + 1} failed at t={t}: {exc!r}")
+        return 0
 
     def _advance_task(self, t: float, p: FloatArray, goal: FloatArray) -> None:
         """Start the next movement once this one's phase has decayed and the flange is at its goal."""
@@ -297,28 +409,21 @@ class Controller:
             self.dmps[nxt].reset(np.array(ref.y), np.array(ref.Q_d), goal_p=goal_p)
             self.index = nxt
 
-    def _hold(self, state: RobotState | None, ref: Reference) -> ControlOutput:
+    def _hold(self, verdict: StateVerdict, ref: Reference, flags: int) -> ControlOutput:
         """No usable state this tick: repeat the last command, or hold (gravity + damping) once faulted.
 
-        While faulted with a sound measured state, gravity is compensated at the current configuration
-        (the robot may sag or be moved by hand) and the current velocity is damped; otherwise gravity of the
-        last good configuration alone. Uses the safety layer's converted state, never the raw input.
+        With a sound measurement (``verdict.measured``) gravity is compensated at the current configuration (the
+        robot may sag or be moved by hand) and the current velocity is damped; otherwise gravity of the last good
+        configuration alone (docs/algorithm.md §7.4).
         """
-        safety = self.safety
-        good, checked = safety.last_good_state, safety.checked
-        if safety.state_valid and checked is not None:
-            self._g_hold = self.robot.update(checked.q, checked.dq).g
+        measured = verdict.measured
+        if measured is not None:
+            self._g_hold = self.robot.update(measured.q, measured.dq).g
         elif self._g_hold is None:
             self._g_hold = np.zeros(self.robot.dof)
-        if safety.fault or safety.last_tau is None:
-            dq = checked.dq if safety.state_valid and checked is not None else None
-            tau = safety.limit(safety.hold_torque(self._g_hold, dq))
-        else:
-            tau = safety.limit(safety.last_tau)
-        t = good.t if good is not None else float("nan")
-        if checked is not None and math.isfinite(checked.t):
-            t = checked.t
+        shaped = self.safety.hold(self._g_hold, measured.dq if measured is not None else None)
         return ControlOutput(
-            t, tau, _frozen(self._g_hold.view()), self._zero_out, self._zero_out, self._nan3, self._nan3, self._nan3,
-            self._nan4, ref, None, int(safety.flags), self.index, -1, self.dmp.goal_p,
+            verdict.t, shaped.tau, _frozen(self._g_hold.view()), self._zero_out, self._zero_out, self._nan3,
+            self._nan3, self._nan3, self._nan4, ref, None, flags | shaped.flags, self.index, -1, self.dmp.goal_p,
+            self.obstacles_rejected,
         )  # fmt: skip

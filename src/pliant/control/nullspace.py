@@ -1,6 +1,9 @@
-"""Dynamically consistent nullspace damping towards the avoidance velocity, paper eqs. (7)-(10) (refs. [12], [28])."""
+"""Dynamically consistent nullspace damping towards the avoidance velocity, paper eqs. (7)-(10) (refs. [12], [28];
+docs/algorithm.md §5)."""
 
 from __future__ import annotations
+
+from typing import NamedTuple
 
 import numpy as np
 
@@ -9,30 +12,53 @@ from pliant.control._kernels import nullspace_torque
 from pliant.robot.kinematics import Kinematics
 
 
-class NullspaceDamping:
-    """``tau_n = -N^T D_N N (dq - dq_obs)`` with ``N = (Z M Z^T)^-1 Z M`` and ``J Z^T = 0``.
+class NullspaceTerms(NamedTuple):
+    """What the nullspace computed in one tick.
 
-    Z comes from the SVD null vector z of J: ``Z = z^T / z_k*`` with ``k* = argmax |z_k|`` (the paper's
-    ``[-J_r^T J_m^-T, I]`` with the best-conditioned column as J_r; never joint 4, whose z component is
-    identically 0). The choice is continuous in q (``|Z| = |z|_2 / |z|_inf``) and the sign of z cancels.
-    Since ``J M^-1 tau_n = 0`` the torque never accelerates the flange.
+    Attributes:
+        tau: Nullspace torque ``tau_n`` of eq. (7) [Nm], shape (n,) (a fresh array, owned by the caller).
+        column: 0-based column k* that Z is normalised on (``Z[k*] = 1`` for the ``"max"`` basis).
+    """
+
+    tau: FloatArray
+    column: int
+
+
+class NullspaceDamping:
+    """``tau_n = -N^T D_N N (dq - dq_obs)`` with ``N = (Z M Z^T)^-1 Z M`` and ``J Z^T = 0`` (eqs. 7-8).
+
+    For the 7-joint arm the nullspace of J is one-dimensional: z is its unit vector, computed by Cramer's rule
+    from the seven 6 x 6 minors of J (an SVD takes over only near a rank drop, where the minors vanish;
+    docs/algorithm.md §5.3). ``Z = z^T / z_k*`` with ``k* = argmax |z_k|``: the paper's ``[-J_r^T J_m^-T, I]``
+    of eqs. (9)-(10) with the column of largest |z_k| as the redundant one J_r, which is never joint 4 on the
+    iiwa (its z component vanishes identically). Since ``|Z| = |z|_2 / |z|_inf`` is continuous in q the torque
+    stays continuous where k* switches, and the sign of z cancels in tau_n. Since ``J M^-1 tau_n = 0`` the
+    torque never accelerates the flange (dynamic consistency).
 
     Args:
         damping: D_N [Nms/rad].
-        basis: ``"max"`` or ``"unit"`` (Z = z^T; changes only the effective gain).
+        basis: ``"max"`` (the paper's normalisation) or ``"unit"`` (Z = z^T; changes only the effective gain by
+            ``|z|_inf^2``).
     """
 
     def __init__(self, damping: float, basis: str = "max") -> None:
         self.damping = float(damping)
         self.unit_basis = basis == "unit"
-        self.Z = np.zeros(7)
-        self.column = -1
+        self._Z = np.zeros(7)  # scratch of the kernel
 
-    def torque(self, kin: Kinematics, dq_obs: FloatArray) -> FloatArray:
-        """Nullspace torque [Nm], shape (n,); ``dq_obs`` [rad/s] is the avoidance joint velocity (eq. 14)."""
+    def torque(self, kin: Kinematics, dq_obs: FloatArray) -> NullspaceTerms:
+        """Nullspace torque and column; ``dq_obs`` [rad/s] is the avoidance joint velocity (eq. 14)."""
         n = kin.q.shape[0]
-        if self.Z.shape[0] != n:
-            self.Z = np.zeros(n)
+        if self._Z.shape[0] != n:
+            self._Z = np.zeros(n)
         tau = np.empty(n)
-        self.column = nullspace_torque(kin.J, kin.M, kin.dq, dq_obs, self.damping, self.unit_basis, self.Z, tau)
-        return tau
+        column = nullspace_torque(kin.J, kin.M, kin.dq, dq_obs, self.damping, self.unit_basis, self._Z, tau)
+        return tuple.__new__(NullspaceTerms, (tau, column))  # NamedTuple._make without its overhead (every tick)
+
+    def basis(self, kin: Kinematics) -> tuple[FloatArray, int]:
+        """The basis row Z of eqs. (9)-(10) (``J Z^T = 0``), shape (n,), and its column k* at this configuration
+        (diagnostics and tests; the same kernel as :meth:`torque`)."""
+        n = kin.q.shape[0]
+        Z, tau = np.empty(n), np.empty(n)
+        column = nullspace_torque(kin.J, kin.M, kin.dq, np.zeros(n), self.damping, self.unit_basis, Z, tau)
+        return Z, column

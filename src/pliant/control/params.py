@@ -1,4 +1,4 @@
-"""Controller and safety parameters: the paper's Table I defaults and the measured departures (spec Sec. 11)."""
+"""Controller and safety parameters: the paper's Table I defaults and the measured departures (docs/decisions.md)."""
 
 from __future__ import annotations
 
@@ -36,7 +36,7 @@ class ControllerParams:
         mode: ``"pd_gravity"`` (tau = g + J^T F, the paper's hardware: no inertia shaping) or ``"ideal"``
             (the exact eq. 5 with M_d = Lambda and feed-forward of the reference acceleration).
         nullspace_damping: D_N of eq. (7) [Nms/rad]. Default 10, not the paper's 1: with 0.5 Nms/rad joint
-            friction, D_N = 1 realises only 48 % of the commanded nullspace velocity (spec Sec. 11).
+            friction, D_N = 1 realises only 48 % of the commanded nullspace velocity (docs/decisions.md).
         nullspace_basis: ``"max"`` (Z = z^T / z_k*, k* = argmax |z_k|, the paper's form) or ``"unit"``.
         use_nullspace: Add the nullspace torque tau_n.
         use_avoidance: Compute the avoidance signal (False: obstacles are ignored).
@@ -96,7 +96,7 @@ class ControllerParams:
 
 @dataclass(frozen=True)
 class SafetyParams:
-    """Limits and fault policies of the safety layer (spec safety.md A3, A4, A7).
+    """Limits and fault policies of the safety layer (docs/algorithm.md §7).
 
     Attributes:
         torque_limit_fraction: Fraction of the joint torque limits that commands are clipped to (per joint).
@@ -107,6 +107,9 @@ class SafetyParams:
         hold_damping: Joint damping while holding after a fault [Nms/rad].
         state_position_margin: A measured q this far beyond a position limit is implausible: fault [rad].
         state_velocity_factor: A measured |dq| above this multiple of the velocity limit is implausible: fault.
+        obstacle_bound: An obstacle observation with a finite coordinate [m] or sphere speed [m/s] beyond this
+            magnitude, or a radius or plane influence [m] above it, is rejected as a whole (a corrupt message, not
+            a workcell; a witness point on such a segment carries ~1e-16 of it in round-off). docs/algorithm.md §7.3.
     """
 
     torque_limit_fraction: float = 1.0
@@ -117,6 +120,7 @@ class SafetyParams:
     hold_damping: float = 5.0
     state_position_margin: float = 0.2
     state_velocity_factor: float = 3.0
+    obstacle_bound: float = 1000.0
 
     def __post_init__(self) -> None:
         if not 0.0 < self.torque_limit_fraction <= 1.0:
@@ -125,6 +129,8 @@ class SafetyParams:
             value = getattr(self, name)
             if not value > 0.0:
                 raise ConfigError(f"{name}: expected a value > 0, got {value}")
+        if not (self.obstacle_bound > 0.0 and np.isfinite(self.obstacle_bound)):
+            raise ConfigError(f"obstacle_bound: expected a finite value > 0 m, got {self.obstacle_bound}")
         for name in ("obstacle_speed_bound", "hold_damping", "state_position_margin", "state_velocity_factor"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):

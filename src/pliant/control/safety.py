@@ -1,40 +1,96 @@
-"""The safety layer between controller and robot (non-safety-rated watchdog; spec safety.md A3, A7).
+"""The safety layer between controller and robot: a non-safety-rated watchdog (docs/algorithm.md §7).
 
 Policies:
-- Every input and output is checked for finite values. A non-finite robot state, or one far outside the joint
-  limits (position beyond a margin, velocity above a multiple of the limit), latches a fault at once;
-  a lost packet or a repeated/backward time stamp counts as a missed cycle, and ``max_missed_cycles`` in a
-  row latch a fault (libfranka stops after ~20 missed cycles).
-- While faulted the robot holds: gravity compensation at the last good configuration plus joint damping.
-  Only :meth:`SafetyLayer.reset` clears the latch (no automatic resume, as lbr-stack does after FRI faults).
+- Every input and output is checked. A non-finite robot state, or one far outside the joint limits (position
+  beyond a margin, velocity above a multiple of the limit), latches a fault at once; a lost packet or a
+  repeated/backward time stamp counts as a missed cycle, and ``max_missed_cycles`` in a row latch a fault
+  (libfranka stops after ~20 missed cycles). :meth:`SafetyLayer.check_state` returns its verdict as a value.
+- An obstacle observation that is not an :class:`Obstacles`, has a time stamp that is not a finite real number,
+  row counts that do not match, or a finite value beyond ``obstacle_bound`` is rejected as a whole
+  (:meth:`SafetyLayer.check_obstacles`); the controller keeps the previous observation, which then ages.
+- While faulted the robot holds: gravity compensation plus joint damping, at the current configuration while the
+  measured state is sound and at the last good configuration otherwise (:meth:`SafetyLayer.hold`). Only
+  :meth:`SafetyLayer.reset` clears the latch (no automatic resume, as lbr-stack does after FRI faults).
 - Torque is clipped per joint to the effort limits (times ``torque_limit_fraction``), then rate limited to
-  ``torque_rate_limit * dt`` per cycle. Clipping per joint (not scaling the vector) keeps every joint that
-  is inside its limit exact; the flags record when either limit acted.
+  ``torque_rate_limit * dt`` per cycle against the last command sent, on every path (hold included); only the
+  first command after :meth:`SafetyLayer.reset` is not rate limited. Clipping per joint (not scaling the vector)
+  keeps every joint that is inside its limit exact; the returned flags record when either limit acted.
 - Stale obstacles (observation older than now) are held with radii grown by ``obstacle_speed_bound * age``;
   past ``stale_timeout`` the DMP is paused.
+
+Each check returns its flags as a value (a tick's flags are the OR of what its stages returned); the layer's own
+state is the fault latch, the missed-cycle count, the last accepted time stamp and the last command.
 """
 
 from __future__ import annotations
 
 import math
+from numbers import Real
 from types import SimpleNamespace
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from pliant._types import FloatArray
 from pliant.body.flags import SafetyFlag
-from pliant.control._kernels import shape_torque, state_check
+from pliant.control._kernels import observation_check, shape_torque, state_check
 from pliant.control.params import SafetyParams
 from pliant.control.state import RobotState
 from pliant.geometry.obstacles import Obstacles
 
 #: The flag values as plain ints: IntFlag arithmetic costs ~1 us per operation, several times per tick.
 _F = SimpleNamespace(**{name: int(member) for name, member in SafetyFlag.__members__.items()})
+#: Builds a record from a tuple, as ``NamedTuple._make`` does, without the generated ``__new__`` (~2x faster;
+#: the hot paths make one record per tick).
+_new = tuple.__new__
+
+
+class StateVerdict(NamedTuple):
+    """What :meth:`SafetyLayer.check_state` decided about one measured state.
+
+    Attributes:
+        state: The state the controller may use this cycle (float64 arrays), or ``None``: hold.
+        measured: The converted measurement when it is sound (finite and plausible), even while faulted or with a
+            stale time stamp: the hold compensates gravity at this configuration and damps this velocity.
+            ``None`` when lost, unreadable, non-finite or implausible.
+        t: Time stamp to report [s]: the measurement's when finite, else the last accepted one (NaN if none).
+        flags: :class:`SafetyFlag` bits of the check (``FAULT`` while latched).
+    """
+
+    state: RobotState | None
+    measured: RobotState | None
+    t: float
+    flags: int
+
+
+class ObstacleView(NamedTuple):
+    """The obstacles the avoidance uses this tick (:meth:`SafetyLayer.filter_obstacles`).
+
+    Attributes:
+        obstacles: The observation, with radii inflated when it is stale.
+        pause: The observation is older than ``stale_timeout`` (or its age is not finite): pause the DMP.
+        flags: ``OBSTACLES_STALE`` and ``DMP_PAUSED`` bits.
+    """
+
+    obstacles: Obstacles
+    pause: bool
+    flags: int
+
+
+class ShapedTorque(NamedTuple):
+    """A command after saturation and rate limit (:meth:`SafetyLayer.limit`).
+
+    Attributes:
+        tau: The command [Nm], shape (n,): a read-only view of the layer's last command.
+        flags: ``TORQUE_CLIPPED``, ``RATE_LIMITED``, and ``TORQUE_NONFINITE | FAULT`` when the input was not finite.
+    """
+
+    tau: FloatArray
+    flags: int
 
 
 class SafetyLayer:
-    """Checks inputs, shapes the torque, and latches faults.
+    """Checks inputs, shapes the torque, and latches faults (docs/algorithm.md §7).
 
     Args:
         params: Limits and policies.
@@ -62,7 +118,9 @@ class SafetyLayer:
         vmax = np.asarray(velocity_limit, dtype=float) if velocity_limit is not None else inf
         self._dq_max = vmax * params.state_velocity_factor
         self.dt = float(dt)
+        #: The rate limit the layer enforces: |tau_k - tau_last,k| <= max_step [Nm] per cycle, every joint.
         self.max_step = params.torque_rate_limit * self.dt
+        self._bound = float(params.obstacle_bound)
         self.reset()
 
     def reset(self) -> None:
@@ -72,58 +130,56 @@ class SafetyLayer:
         self.missed = 0
         self.last_t = -math.inf
         self.last_tau: FloatArray | None = None
-        self.last_good_state: RobotState | None = None
-        self.flags: int = _F.NONE
-        self.state_valid = False
-        self.checked: RobotState | None = None
 
-    def latch(self, reason: str) -> None:
-        """Enter the fault state (idempotent; keeps the first reason)."""
+    def latch(self, reason: str) -> int:
+        """Enter the fault state (idempotent; keeps the first reason). Returns the ``FAULT`` flag bit."""
         if not self.fault:
             self.fault = True
             self.fault_reason = reason
-        self.flags |= _F.FAULT
+        return _F.FAULT
 
     # -- inputs --------------------------------------------------------------------------------
-    def check_state(self, state: RobotState | None) -> RobotState | None:
-        """The state the controller may use this cycle, or ``None``. Starts the cycle's flags.
+    def check_state(self, state: RobotState | None) -> StateVerdict:
+        """Classify this cycle's measured state (docs/algorithm.md §7.1).
 
         A state whose arrays are not float64 ndarrays (lists, ints) is converted once; anything that cannot
         be read as two finite (n,) vectors with a finite time stamp is treated as non-finite and latches.
-        ``state_valid`` records whether the state itself was sound (finite and plausible), even when the
-        latch makes the controller hold: the hold then compensates gravity at the current configuration.
-        ``checked`` is the converted state of this cycle (``None`` if lost or unreadable) for the hold.
+
+        Returns:
+            The verdict: the state to control with (``None``: hold), the sound measurement for the hold, the
+            time to report and the flags of the check.
         """
-        self.flags = _F.FAULT if self.fault else _F.NONE
-        self.state_valid = False
-        self.checked = None
+        flags = _F.FAULT if self.fault else _F.NONE
         if state is None:
-            self._miss(_F.PACKET_LOST, "packet lost")
-            return None
-        state = self._as_float_state(state)
-        self.checked = state
-        if state is None or not (state.q.shape == state.dq.shape == self._q_lo.shape and math.isfinite(state.t)):
+            return StateVerdict(None, None, self._report_t(None), flags | self._miss(_F.PACKET_LOST, "packet lost"))
+        checked = self._as_float_state(state)
+        if checked is None or not (
+            checked.q.shape == checked.dq.shape == self._q_lo.shape and math.isfinite(checked.t)
+        ):
             code = 1
         else:
             code = state_check(
-                state.q, state.dq, self._q_lo, self._q_hi, self.params.state_position_margin, self._dq_max
+                checked.q, checked.dq, self._q_lo, self._q_hi, self.params.state_position_margin, self._dq_max
             )
-        if code == 1 or state is None:  # (state is None implies code 1; repeated for the type checker)
-            self.flags |= _F.STATE_NONFINITE
-            self.latch(f"non-finite or malformed robot state at t={state.t if state is not None else None}")
-            return None
+        if code == 0 and checked is not None and checked.t > self.last_t:  # the common case first
+            self.missed = 0
+            self.last_t = checked.t
+            return _new(StateVerdict, (None if self.fault else checked, checked, checked.t, flags))
+        t = self._report_t(checked)
+        if code == 1 or checked is None:  # (checked is None implies code 1; repeated for the type checker)
+            flags |= _F.STATE_NONFINITE | self.latch(f"non-finite or malformed robot state at t={t}")
+            return StateVerdict(None, None, t, flags)
         if code == 2:
-            self.flags |= _F.STATE_IMPLAUSIBLE
-            self.latch(f"implausible robot state at t={state.t}: q={state.q}, dq={state.dq}")
-            return None
-        self.state_valid = True
-        if state.t <= self.last_t:
-            self._miss(_F.TIMESTAMP_STALE, f"repeated or backward time stamp {state.t} <= {self.last_t}")
-            return None
-        self.missed = 0
-        self.last_t = state.t
-        self.last_good_state = state
-        return None if self.fault else state
+            reason = f"implausible robot state at t={t}: q={checked.q}, dq={checked.dq}"
+            return StateVerdict(None, None, t, flags | _F.STATE_IMPLAUSIBLE | self.latch(reason))
+        # Sound, but not newer than the last accepted state: a missed cycle.
+        reason = f"repeated or backward time stamp {checked.t} <= {self.last_t}"
+        return StateVerdict(None, checked, t, flags | self._miss(_F.TIMESTAMP_STALE, reason))
+
+    def _report_t(self, checked: RobotState | None) -> float:
+        if checked is not None and math.isfinite(checked.t):
+            return checked.t
+        return self.last_t if math.isfinite(self.last_t) else math.nan
 
     @staticmethod
     def _as_float_state(state: object) -> RobotState | None:
@@ -142,28 +198,60 @@ class SafetyLayer:
             return None
         return RobotState(t_val, q_arr, dq_arr, getattr(st, "tau_ext", None))
 
-    def _miss(self, flag: int, reason: str) -> None:
-        self.flags |= flag
+    def _miss(self, flag: int, reason: str) -> int:
         self.missed += 1
         if self.missed >= self.params.max_missed_cycles:
-            self.latch(f"{self.missed} missed cycles in a row (last: {reason})")
+            return flag | self.latch(f"{self.missed} missed cycles in a row (last: {reason})")
+        return flag
 
-    def filter_obstacles(self, obstacles: Obstacles, t: float, received: float | None = None) -> tuple[Obstacles, bool]:
-        """Inflate stale obstacles; return (obstacles to use, pause the DMP).
+    def check_obstacles(self, obstacles: object) -> str:
+        """Why an obstacle observation must be rejected as a whole, or ``""`` when it may be used.
+
+        Rejected: a value that is not an :class:`Obstacles`; a time stamp that is neither ``None`` nor a finite
+        real number; arrays of the wrong rank or whose row counts do not match; a finite coordinate or sphere
+        speed [m/s] beyond ``SafetyParams.obstacle_bound`` in magnitude, or a radius or influence [m] above it
+        (1e3 by default: no workcell measurement is that large, and a witness point on such a segment carries
+        ~1e-16 of it in round-off). Rows with NaN/inf or a negative radius are not judged here: the avoidance
+        kernel drops them row by row (docs/algorithm.md §6.8). Never raises.
+        """
+        if type(obstacles) is not Obstacles:
+            return f"not an Obstacles: {type(obstacles).__name__}"
+        ts = obstacles.timestamp
+        if ts is not None and (isinstance(ts, bool) or not isinstance(ts, Real) or not math.isfinite(ts)):
+            return f"time stamp not a finite real number: {ts!r}"
+        o = obstacles
+        try:
+            code = observation_check(
+                o.sphere_centers, o.sphere_radii, o.sphere_velocities, o.plane_points, o.plane_normals,
+                o.plane_influence, o.capsule_A, o.capsule_B, o.capsule_radii, self._bound,
+            )  # fmt: skip
+        except Exception as exc:  # arrays of the wrong type or rank (an unvalidated ``Obstacles.trusted``)
+            return f"malformed arrays: {type(exc).__name__}"
+        if code == 1:
+            return "malformed arrays: row counts, widths or ranks do not match"
+        if code == 2:
+            return f"a value beyond the physical bound of {self._bound:g} m (or m/s)"
+        return ""
+
+    def filter_obstacles(self, obstacles: Obstacles, t: float, received: float | None = None) -> ObstacleView:
+        """Inflate stale obstacles and decide whether to pause the DMP (docs/algorithm.md §7.3).
 
         The age is ``t`` minus the observation's own time stamp, or minus ``received`` (when the controller
-        got it) for an observation without one; with neither it counts as fresh.
+        got it) for an observation without one; with neither it counts as fresh. A time stamp later than its
+        arrival counts from the arrival, so that a reused observation always ages.
         """
-        stamp = obstacles.timestamp if obstacles.timestamp is not None else received
+        stamp = obstacles.timestamp
         if stamp is None:
-            return obstacles, False
+            stamp = received
+        elif received is not None and stamp > received:
+            stamp = received
+        if stamp is None:
+            return ObstacleView(obstacles, False, _F.NONE)
         age = t - stamp
         if not math.isfinite(age):
-            self.flags |= _F.OBSTACLES_STALE | _F.DMP_PAUSED
-            return obstacles, True
+            return ObstacleView(obstacles, True, _F.OBSTACLES_STALE | _F.DMP_PAUSED)
         if age <= 1e-9:
-            return obstacles, False
-        self.flags |= _F.OBSTACLES_STALE
+            return _new(ObstacleView, (obstacles, False, _F.NONE))
         grow = self.params.obstacle_speed_bound * age
         o = obstacles
         assert o.sphere_velocities is not None and o.plane_influence is not None
@@ -180,13 +268,11 @@ class SafetyLayer:
             o.timestamp,
         )
         pause = age > self.params.stale_timeout
-        if pause:
-            self.flags |= _F.DMP_PAUSED
-        return inflated, pause
+        return ObstacleView(inflated, pause, _F.OBSTACLES_STALE | (_F.DMP_PAUSED if pause else _F.NONE))
 
     # -- outputs -------------------------------------------------------------------------------
     def hold_torque(self, g_hold: FloatArray, dq: FloatArray | None) -> FloatArray:
-        """Gravity compensation plus joint damping (the fault reaction) [Nm].
+        """Gravity compensation plus joint damping (the fault reaction) [Nm], before shaping.
 
         ``dq`` damps only when it is this cycle's plausible (n,) velocity (finite, within the implausibility
         bound). Without one the hold is gravity compensation alone: an old velocity would not damp, it would
@@ -198,21 +284,39 @@ class SafetyLayer:
                 tau -= self.params.hold_damping * dq
         return tau
 
-    def limit(self, tau: FloatArray) -> FloatArray:
-        """Finite check, per-joint saturation and rate limit of the commanded torque [Nm]."""
+    def hold(self, g_hold: FloatArray, dq: FloatArray | None) -> ShapedTorque:
+        """The command of a cycle without a usable state (docs/algorithm.md §7.4), shaped by :meth:`limit`.
+
+        While faulted (or before any command) the hold torque ``g_hold - hold_damping * dq``; otherwise (a
+        single missed cycle) the last command again.
+
+        Args:
+            g_hold: Gravity torque [Nm] of the current configuration when the measurement is sound, else of the
+                last good one.
+            dq: This cycle's sound joint velocity [rad/s], or ``None``.
+        """
+        if self.fault or self.last_tau is None:
+            return self.limit(self.hold_torque(g_hold, dq))
+        return self.limit(self.last_tau)
+
+    def limit(self, tau: FloatArray) -> ShapedTorque:
+        """Finite check, per-joint saturation and rate limit of the commanded torque [Nm] (docs/algorithm.md §7.2).
+
+        A non-finite input latches a fault and sends the last command (or zero) instead, shaped the same way.
+        """
         out = np.empty_like(self.tau_max)
         last = self.last_tau if self.last_tau is not None else self.tau_max
         bits = shape_torque(tau, self.tau_max, last, self.last_tau is not None, self.max_step, out)
+        flags = _F.NONE
         if bits & 4:
-            self.flags |= _F.TORQUE_NONFINITE
-            self.latch("non-finite torque from the controller")
+            flags = _F.TORQUE_NONFINITE | self.latch("non-finite torque from the controller")
             hold = self.last_tau.copy() if self.last_tau is not None else np.zeros_like(self.tau_max)
             bits = shape_torque(hold, self.tau_max, last, self.last_tau is not None, self.max_step, out)
         if bits & 1:
-            self.flags |= _F.TORQUE_CLIPPED
+            flags |= _F.TORQUE_CLIPPED
         if bits & 2:
-            self.flags |= _F.RATE_LIMITED
+            flags |= _F.RATE_LIMITED
         self.last_tau = out  # writable: numba kernels take it, and read-only arrays are a separate (slow) signature
         view = out.view()
         view.flags.writeable = False  # the rate limit's reference: a caller editing tau_cmd must not move it
-        return view
+        return _new(ShapedTorque, (view, flags))

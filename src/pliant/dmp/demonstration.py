@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -11,6 +12,7 @@ from numpy.typing import ArrayLike
 from scipy.signal import savgol_filter
 
 from pliant._types import FloatArray
+from pliant.dmp import csv_columns
 from pliant.errors import DemonstrationError, PliantError
 from pliant.geometry.quaternion import make_continuous
 
@@ -20,13 +22,8 @@ MIN_SAMPLES = 5
 QUAT_TOL = 1e-2
 
 _OPTIONAL = ("velocity", "acceleration", "angular_velocity", "angular_acceleration")
-_CSV_BASE = ("t", "px", "py", "pz", "qw", "qx", "qy", "qz")
-_CSV_OPT = {
-    "velocity": ("vx", "vy", "vz"),
-    "acceleration": ("ax", "ay", "az"),
-    "angular_velocity": ("wx", "wy", "wz"),
-    "angular_acceleration": ("dwx", "dwy", "dwz"),
-}
+_CSV_BASE = (csv_columns.TIME, *csv_columns.POSITION, *csv_columns.QUATERNION)
+_CSV_OPT = csv_columns.OPTIONAL
 
 
 @dataclass(frozen=True)
@@ -131,31 +128,55 @@ class Demonstration:
         np.savez(Path(path), **{n: v for n, v in arrays.items() if v is not None})
 
     @classmethod
-    def from_csv(cls, path: str | os.PathLike[str], quat_tol: float = QUAT_TOL) -> Demonstration:
-        """Load a CSV with header ``t,px,py,pz,qw,qx,qy,qz`` and optional ``vx..``, ``ax..``, ``wx..``, ``dwx..``."""
+    def from_csv(
+        cls,
+        path: str | os.PathLike[str],
+        quat_tol: float = QUAT_TOL,
+        columns: Mapping[str, str | int] | None = None,
+    ) -> Demonstration:
+        """Load a comma-separated file with a time, a position and a quaternion column set (+ optional ones).
+
+        The header may use the common names (``t``/``time``/``timestamp``; ``x,y,z``/``px,py,pz``/``pos_x..``;
+        ``qw,qx,qy,qz``/``quat_w..`` in any column order, so both wxyz and xyzw files read; optional ``vx..``,
+        ``ax..``, ``wx..``, ``dwx..``), see :mod:`pliant.dmp.csv_columns`. A leading ``#`` on the header is
+        ignored; a file whose first row is numeric has no header and needs ``columns`` with indices.
+
+        Args:
+            path: The CSV file.
+            quat_tol: Largest accepted ``|‖Q‖ − 1|``.
+            columns: Explicit ``{canonical key: header name or 0-based column index}``, canonical keys ``t``,
+                ``px, py, pz``, ``qw, qx, qy, qz``, ``vx..``, ``ax..``, ``wx..``, ``dwx..``; it takes
+                precedence over the header names for the keys it gives.
+
+        Raises:
+            DemonstrationError: if the file cannot be read, or a time, position or quaternion column is missing
+                or ambiguous (the message lists the accepted names).
+        """
         p = Path(path)
         try:
-            header = p.read_text().splitlines()[0]
-            data = np.loadtxt(p, delimiter=",", skiprows=1, ndmin=2)
-        except (OSError, IndexError, ValueError) as exc:
+            first = p.read_text().splitlines()[0]
+        except (OSError, IndexError, UnicodeDecodeError) as exc:
             raise DemonstrationError(f"{path}: cannot read as CSV ({exc})") from exc
-        cols = [c.strip() for c in header.split(",")]
-        missing = [c for c in _CSV_BASE if c not in cols]
-        if missing:
-            raise DemonstrationError(f"{path}: expected CSV columns {_CSV_BASE}, missing {missing}")
-        if data.shape[1] != len(cols):
-            raise DemonstrationError(f"{path}: header has {len(cols)} columns but rows have {data.shape[1]}")
+        cells = [c.strip() for c in first.lstrip("#").split(",")]
+        header: list[str] | None = None if all(_is_number(c) for c in cells) else cells
+        try:
+            data = np.loadtxt(p, delimiter=",", skiprows=0 if header is None else 1, ndmin=2)
+        except (OSError, ValueError) as exc:
+            raise DemonstrationError(f"{path}: cannot read as CSV ({exc})") from exc
+        if header is not None and data.shape[1] != len(header):
+            raise DemonstrationError(f"{path}: header has {len(header)} columns but rows have {data.shape[1]}")
+        idx = csv_columns.resolve_columns(str(path), header, data.shape[1], columns)
 
         def pick(names: tuple[str, ...]) -> FloatArray:
-            return data[:, [cols.index(c) for c in names]]
+            return data[:, [idx[c] for c in names]]
 
         kw: dict[str, FloatArray] = {
-            "t": pick(("t",))[:, 0],
-            "position": pick(_CSV_BASE[1:4]),
-            "quaternion": pick(_CSV_BASE[4:]),
+            "t": data[:, idx[csv_columns.TIME]],
+            "position": pick(csv_columns.POSITION),
+            "quaternion": pick(csv_columns.QUATERNION),
         }
-        for name, names in _CSV_OPT.items():
-            if all(c in cols for c in names):
+        for name, names in csv_columns.OPTIONAL.items():
+            if all(c in idx for c in names):
                 kw[name] = pick(names)
         return cls(**kw, quat_tol=quat_tol)
 
@@ -193,6 +214,14 @@ def differentiate(values: ArrayLike, t: ArrayLike, order: int = 1, smooth_s: flo
     for _ in range(order):
         out = np.gradient(out, tt, axis=0, edge_order=2)
     return out
+
+
+def _is_number(cell: str) -> bool:
+    try:
+        float(cell)
+    except ValueError:
+        return False
+    return True
 
 
 def _arr(value: object, name: str, ndim: int, shape: tuple[int, ...] | None = None) -> FloatArray:

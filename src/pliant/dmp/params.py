@@ -29,8 +29,9 @@ class DMPParams:
         sigma_h: Kernel width factor σ_h [-]; ``h_i = 1/(σ_h (c_{i+1} − c_i))²``.
         c_sig: Sigmoid centre c_sig [m] (eq. 4; Table I: 0.07).
         a_sig: Sigmoid slope a_sig [1/m] (eq. 4; Table I: 100).
-        sigmoid_normalized: Divide τ by ``1 + exp(−a_sig c_sig)`` so that τ = τ0 exactly at zero error
-            (off = paper-literal, 0.09 % slower).
+        sigmoid_normalized: Divide τ by ``1 + exp(−a_sig c_sig)`` so that τ = τ0 exactly at zero error (default),
+            and a DMP learned from a T-second demonstration runs in T seconds; off = paper-literal eq. 4,
+            0.09 % slower (0.5 mm and 0.04° of reproduction error on an 8 s, 0.87 m, 70° demonstration).
         c_e: Gain of the ``e_p`` coupling in eq. 1, ``−c_e e_p`` [-]. ``None`` means β_z (spec §11: exact
             static compensation); the paper prints 1.
         k_v: Gain of the obstacle velocity in ``τ ẏ = z + k_v v_obs`` [s]. ``None`` means τ0 (spec §11); the
@@ -38,7 +39,8 @@ class DMPParams:
         obstacle_q: ``"literal"`` ``τ ė_Q = z_Q − k_v v_obs,Q`` (eq. 2) or ``"exact"`` ``z_Q − k_v J_r⁻¹ v_obs,Q``.
         scaling: Spatial scaling S: ``"none"``, ``"diag"`` (classic), ``"rot-wb"`` (default) or ``"rot-min"``.
         n_wb: Workbench normal for ``rot-wb`` (unit after normalisation).
-        regression: ``"lwr"`` (locally weighted regression, paper) or ``"ridge"`` (global least squares).
+        regression: ``"ridge"`` (default: global least squares on the normalised features of eq. 17) or ``"lwr"``
+            (the paper's locally weighted regression, about 10× less accurate with the overlapping kernels of σ_h = 1).
         ridge_lambda: Ridge regulariser [-] (``regression="ridge"`` only).
         done_phase: ``done`` requires the phase below this value.
         done_tol_p: ``done`` requires ``‖g − y‖`` below this value [m].
@@ -52,13 +54,13 @@ class DMPParams:
     sigma_h: float = 1.0
     c_sig: float = 0.07
     a_sig: float = 100.0
-    sigmoid_normalized: bool = False
+    sigmoid_normalized: bool = True
     c_e: float | None = None
     k_v: float | None = None
     obstacle_q: ObstacleQMode = "literal"
     scaling: ScalingKind = "rot-wb"
     n_wb: tuple[float, float, float] = field(default=(0.0, 0.0, 1.0))
-    regression: RegressionKind = "lwr"
+    regression: RegressionKind = "ridge"
     ridge_lambda: float = 1e-8
     done_phase: float = 0.01
     done_tol_p: float = 1e-3
@@ -99,8 +101,8 @@ class DMPParams:
 
     @classmethod
     def paper_literal(cls, **overrides: object) -> DMPParams:
-        """The values as printed in the paper: ``c_e = 1``, ``k_v = 1``, literal ``−v_obs,Q``."""
-        base = cls(c_e=1.0, k_v=1.0, obstacle_q="literal")
+        """The paper as printed: ``c_e = 1``, ``k_v = 1``, literal ``−v_obs,Q``, literal eq. 4, LWR."""
+        base = cls(c_e=1.0, k_v=1.0, obstacle_q="literal", sigmoid_normalized=False, regression="lwr")
         return replace(base, **overrides)  # type: ignore[arg-type]
 
 

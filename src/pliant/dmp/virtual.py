@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike
 from pliant._types import FloatArray
 from pliant._validate import as_array
 from pliant.dmp import _kernels as K
-from pliant.dmp.basis import kernel_centres, kernel_widths, lwr_weights, ridge_weights
+from pliant.dmp.basis import densify_target, kernel_centres, kernel_widths, lwr_weights, ridge_weights
 from pliant.dmp.demonstration import Demonstration, differentiate
 from pliant.dmp.orientation import error_rates_from_omega, orientation_errors, orientation_target
 from pliant.dmp.params import DMPParams
@@ -92,7 +92,11 @@ class VirtualDMP:
     # ------------------------------------------------------------------------------------- learning
     @classmethod
     def learn(cls, demo: Demonstration, params: DMPParams | None = None, tau0: float | None = None) -> VirtualDMP:
-        """Learn position and orientation weights from a demonstration (LWR or ridge; spec §4.2, §4.4).
+        """Learn position and orientation weights from a demonstration (docs/algorithm.md §3.7).
+
+        The target forcing of eqs. 16 and 18 is regressed on the kernels of eq. 17 by global ridge least squares
+        (default) or the paper's locally weighted regression (``params.regression``); a target with fewer than
+        :data:`~pliant.dmp.basis.SAMPLES_PER_KERNEL` samples per kernel is first resampled by a cubic spline.
 
         Args:
             demo: The demonstration; ``τ_d`` is its duration.
@@ -107,7 +111,6 @@ class VirtualDMP:
             raise DemonstrationError(f"demo: expected a Demonstration, got {type(demo).__name__}")
         t = demo.t - demo.t[0]
         tau_d = demo.duration
-        x = np.exp(-p.alpha_x * t / tau_d)
         y = demo.position
         dy, ddy = demo.position_derivatives()
         f_p = position_target(y, dy, ddy, tau_d, p.alpha_z, p.beta_z)
@@ -129,7 +132,8 @@ class VirtualDMP:
         f_q = orientation_target(e, de, dde, tau_d, p.alpha_z, p.beta_z)
         c = kernel_centres(p.n_kernels, p.alpha_x)
         h = kernel_widths(c, p.sigma_h)
-        f = np.column_stack((f_p, f_q))
+        t, f = densify_target(t, np.column_stack((f_p, f_q)), p.n_kernels)
+        x = np.exp(-p.alpha_x * t / tau_d)
         w = ridge_weights(x, f, c, h, p.ridge_lambda) if p.regression == "ridge" else lwr_weights(x, f, c, h)
         return cls(w[:, :3], w[:, 3:], p, tau_d if tau0 is None else float(tau0), y[0], y[-1], demo.quaternion[0], qg)
 

@@ -90,7 +90,7 @@ def quat_error_nb(q1: FloatArray, q2: FloatArray) -> FloatArray:
 
 @njit(cache=True)
 def _jr_coeffs(th: float) -> tuple[float, float, float, float, float]:
-    """Coefficients a, b, c, a'/θ, b'/θ of J_r, J_r⁻¹ and J̇_r (spec §0) with small-angle series."""
+    """Coefficients a, b, c, a'/θ, b'/θ of J_r, J_r⁻¹ and J̇_r (docs/algorithm.md §1.3) with small-angle series."""
     t2 = th * th
     if th < _SMALL_A:
         a = 0.5 - t2 / 24.0
@@ -144,7 +144,7 @@ def mv3_nb(a: FloatArray, v: FloatArray) -> FloatArray:
 
 @njit(cache=True)
 def jr_nb(e: FloatArray) -> FloatArray:
-    """``J_r(e) = I − a S(e) + b S(e)²`` (spec §0); maps ``−ė`` to ω for ``Q = exp(−½e) ⊗ Q_g``."""
+    """``J_r(e) = I − a S(e) + b S(e)²`` (docs/algorithm.md §1.3); maps ``−ė`` to ω for ``Q = exp(−½e) ⊗ Q_g``."""
     a, b, _, _, _ = _jr_coeffs(math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]))
     s = _skew(e)
     return np.eye(3) - a * s + b * _mm3(s, s)
@@ -152,7 +152,7 @@ def jr_nb(e: FloatArray) -> FloatArray:
 
 @njit(cache=True)
 def jr_inv_nb(e: FloatArray) -> FloatArray:
-    """``J_r(e)⁻¹ = I + ½ S(e) + c S(e)²`` (spec §0); singular only at ‖e‖ = 2π."""
+    """``J_r(e)⁻¹ = I + ½ S(e) + c S(e)²`` (docs/algorithm.md §1.3); singular only at ‖e‖ = 2π."""
     _, _, c, _, _ = _jr_coeffs(math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]))
     s = _skew(e)
     return np.eye(3) + 0.5 * s + c * _mm3(s, s)
@@ -160,7 +160,7 @@ def jr_inv_nb(e: FloatArray) -> FloatArray:
 
 @njit(cache=True)
 def jr_dot_nb(e: FloatArray, de: FloatArray) -> FloatArray:
-    """Time derivative ``J̇_r(e, ė)`` (spec §0), written with ``θ̇ θ = eᵀė`` so that θ = 0 is regular."""
+    """Time derivative ``J̇_r(e, ė)`` (docs/algorithm.md §1.3), written with ``θ̇ θ = eᵀė`` so that θ = 0 is regular."""
     a, b, _, ap, bp = _jr_coeffs(math.sqrt(e[0] * e[0] + e[1] * e[1] + e[2] * e[2]))
     ede = e[0] * de[0] + e[1] * de[1] + e[2] * de[2]
     s = _skew(e)

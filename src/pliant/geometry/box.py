@@ -1,4 +1,4 @@
-"""Batched signed distances between capsules and oriented boxes (spec Sec. 3; a table, a fixture, a chassis).
+"""Batched signed distances between capsules and oriented boxes (docs/algorithm.md §6.1; a table, a fixture, a chassis).
 
 The signed distance field of a box is convex, so along a capsule's axis ``f(t) = sdf_box(A + t (B - A))`` is a
 convex function of ``t ∈ [0, 1]``: a golden-section search finds its minimum to round-off (no case analysis of

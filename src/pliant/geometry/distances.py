@@ -1,11 +1,11 @@
-"""Batched signed distances between capsules and spheres, planes and capsules (spec Sec. 3).
+"""Batched signed distances between capsules and spheres, planes and capsules (docs/algorithm.md §6.1).
 
 Every function takes C capsules (segments ``A[i] -> B[i]`` of radius ``radius[i]``) and N obstacles and
 returns all C x N pairs at once from one numba kernel (no Python loop over pairs). The signed distance
 is the surface-to-surface distance: positive when apart, zero at contact, negative in penetration (then
 it is minus the penetration depth along the normal of the axis-to-axis closest points).
 
-Degenerate cases (spec Sec. 3) give finite answers: a sphere centre on the capsule axis or intersecting
+Degenerate cases (docs/algorithm.md §6.1) give finite answers: a sphere centre on the capsule axis or intersecting
 axes (the normal is undefined, ``delta < 1e-9 m``) take ``prev_normals`` when given, else a unit vector
 perpendicular to the axis/axes; zero-length segments are points; parallel segments use the midpoint of
 their overlap; a segment parallel to a plane uses its midpoint as witness.
@@ -30,7 +30,7 @@ from pliant.geometry.segment import (
     segment_segment_st,
 )
 
-#: Two endpoint heights closer than this [m] count as a tie for the capsule-plane witness (spec Sec. 3.2).
+#: Two endpoint heights closer than this [m] count as a tie for the capsule-plane witness (docs/algorithm.md §6.1).
 PLANE_TIE_EPS = 1e-9
 
 
@@ -56,19 +56,77 @@ class PairDistances:
 
 
 @njit(cache=True)
+def capsule_sphere_witness(ax, ay, az, bx, by, bz, cx, cy, cz, px, py, pz):  # pragma: no cover - jitted
+    """Closest axis point of segment AB to the centre c: ``(t, delta, nx, ny, nz)`` (docs/algorithm.md §6.1).
+
+    ``t`` is the axis parameter of ``P = A + t (B - A)``, ``delta = ||P - c||`` [m] and ``n`` the unit normal
+    ``(P - c) / delta`` from the centre towards the axis; where ``delta < NORMAL_EPS`` (centre on the axis) the
+    normal is :func:`~pliant.geometry.segment.fallback_normal` of the previous normal ``p`` (zero: none).
+    """
+    ux, uy, uz = bx - ax, by - ay, bz - az
+    t = point_segment_t(ax, ay, az, bx, by, bz, cx, cy, cz)
+    vx, vy, vz = ax + t * ux - cx, ay + t * uy - cy, az + t * uz - cz
+    delta = math.sqrt(vx * vx + vy * vy + vz * vz)
+    if delta < NORMAL_EPS:
+        nx, ny, nz = fallback_normal(px, py, pz, ux, uy, uz, 0.0, 0.0, 0.0)
+    else:
+        nx, ny, nz = vx / delta, vy / delta, vz / delta
+    return t, delta, nx, ny, nz
+
+
+@njit(cache=True)
+def capsule_plane_witness(ax, ay, az, bx, by, bz, ox, oy, oz, nx, ny, nz):  # pragma: no cover - jitted
+    """Lowest axis point of segment AB above the plane through o with unit normal n: ``(t, h)``.
+
+    ``h = min(s(A), s(B))`` with ``s(X) = nᵀ(X - o)`` [m] is the signed height of the witness ``A + t (B - A)``;
+    ``t`` is the lower endpoint (0 or 1), or 0.5 when the heights tie to ``PLANE_TIE_EPS`` (docs/algorithm.md §6.1).
+    """
+    sa = nx * (ax - ox) + ny * (ay - oy) + nz * (az - oz)
+    sb = nx * (bx - ox) + ny * (by - oy) + nz * (bz - oz)
+    if abs(sa - sb) < PLANE_TIE_EPS:
+        t = 0.5
+    elif sa < sb:
+        t = 0.0
+    else:
+        t = 1.0
+    return t, min(sa, sb)
+
+
+@njit(cache=True)
+def capsule_capsule_witness(
+    a1x, a1y, a1z, b1x, b1y, b1z, a2x, a2y, a2z, b2x, b2y, b2z, px, py, pz
+):  # pragma: no cover - jitted
+    """Closest points of the axes A1B1 and A2B2: ``(s, t, delta, nx, ny, nz)`` (docs/algorithm.md §6.1).
+
+    ``s`` and ``t`` are the axis parameters on segment 1 and 2, ``delta = ||P1 - P2||`` [m] and ``n`` the unit
+    normal from axis 2 towards axis 1; where ``delta < NORMAL_EPS`` (intersecting axes) the normal is
+    :func:`~pliant.geometry.segment.fallback_normal` of the previous normal ``p`` (zero: none).
+    """
+    ux, uy, uz = b1x - a1x, b1y - a1y, b1z - a1z
+    vx, vy, vz = b2x - a2x, b2y - a2y, b2z - a2z
+    s, t = segment_segment_st(a1x, a1y, a1z, b1x, b1y, b1z, a2x, a2y, a2z, b2x, b2y, b2z)
+    wx = a1x + s * ux - (a2x + t * vx)
+    wy = a1y + s * uy - (a2y + t * vy)
+    wz = a1z + s * uz - (a2z + t * vz)
+    delta = math.sqrt(wx * wx + wy * wy + wz * wz)
+    if delta < NORMAL_EPS:
+        nx, ny, nz = fallback_normal(px, py, pz, ux, uy, uz, vx, vy, vz)
+    else:
+        nx, ny, nz = wx / delta, wy / delta, wz / delta
+    return s, t, delta, nx, ny, nz
+
+
+@njit(cache=True)
 def _capsule_sphere_kernel(A, B, r, c, ro, prev, d, pa, pb, nrm, tt):  # pragma: no cover - jitted
     for i in range(A.shape[0]):
         ax, ay, az = A[i, 0], A[i, 1], A[i, 2]
         ux, uy, uz = B[i, 0] - ax, B[i, 1] - ay, B[i, 2] - az
         for j in range(c.shape[0]):
-            t = point_segment_t(ax, ay, az, B[i, 0], B[i, 1], B[i, 2], c[j, 0], c[j, 1], c[j, 2])
+            t, delta, nx, ny, nz = capsule_sphere_witness(
+                ax, ay, az, B[i, 0], B[i, 1], B[i, 2], c[j, 0], c[j, 1], c[j, 2],
+                prev[i, j, 0], prev[i, j, 1], prev[i, j, 2],
+            )  # fmt: skip
             px, py, pz = ax + t * ux, ay + t * uy, az + t * uz
-            vx, vy, vz = px - c[j, 0], py - c[j, 1], pz - c[j, 2]
-            delta = math.sqrt(vx * vx + vy * vy + vz * vz)
-            if delta < NORMAL_EPS:
-                nx, ny, nz = fallback_normal(prev[i, j, 0], prev[i, j, 1], prev[i, j, 2], ux, uy, uz, 0.0, 0.0, 0.0)
-            else:
-                nx, ny, nz = vx / delta, vy / delta, vz / delta
             d[i, j] = delta - r[i] - ro[j]
             pa[i, j, 0], pa[i, j, 1], pa[i, j, 2] = px - r[i] * nx, py - r[i] * ny, pz - r[i] * nz
             pb[i, j, 0] = c[j, 0] + ro[j] * nx
@@ -84,15 +142,9 @@ def _capsule_plane_kernel(A, B, r, p0, npl, d, pa, pb, nrm, tt):  # pragma: no c
         k = 1.0 / math.sqrt(npl[j, 0] ** 2 + npl[j, 1] ** 2 + npl[j, 2] ** 2)
         nx, ny, nz = npl[j, 0] * k, npl[j, 1] * k, npl[j, 2] * k
         for i in range(A.shape[0]):
-            sa = nx * (A[i, 0] - p0[j, 0]) + ny * (A[i, 1] - p0[j, 1]) + nz * (A[i, 2] - p0[j, 2])
-            sb = nx * (B[i, 0] - p0[j, 0]) + ny * (B[i, 1] - p0[j, 1]) + nz * (B[i, 2] - p0[j, 2])
-            if abs(sa - sb) < PLANE_TIE_EPS:
-                t = 0.5
-            elif sa < sb:
-                t = 0.0
-            else:
-                t = 1.0
-            h = min(sa, sb)
+            t, h = capsule_plane_witness(
+                A[i, 0], A[i, 1], A[i, 2], B[i, 0], B[i, 1], B[i, 2], p0[j, 0], p0[j, 1], p0[j, 2], nx, ny, nz
+            )
             px = A[i, 0] + t * (B[i, 0] - A[i, 0])
             py = A[i, 1] + t * (B[i, 1] - A[i, 1])
             pz = A[i, 2] + t * (B[i, 2] - A[i, 2])
@@ -109,28 +161,13 @@ def _capsule_capsule_kernel(A1, B1, r1, A2, B2, r2, prev, d, pa, pb, nrm, tt, ss
         ux, uy, uz = B1[i, 0] - A1[i, 0], B1[i, 1] - A1[i, 1], B1[i, 2] - A1[i, 2]
         for j in range(A2.shape[0]):
             vx, vy, vz = B2[j, 0] - A2[j, 0], B2[j, 1] - A2[j, 1], B2[j, 2] - A2[j, 2]
-            s, t = segment_segment_st(
-                A1[i, 0],
-                A1[i, 1],
-                A1[i, 2],
-                B1[i, 0],
-                B1[i, 1],
-                B1[i, 2],
-                A2[j, 0],
-                A2[j, 1],
-                A2[j, 2],
-                B2[j, 0],
-                B2[j, 1],
-                B2[j, 2],
-            )
+            s, t, delta, nx, ny, nz = capsule_capsule_witness(
+                A1[i, 0], A1[i, 1], A1[i, 2], B1[i, 0], B1[i, 1], B1[i, 2],
+                A2[j, 0], A2[j, 1], A2[j, 2], B2[j, 0], B2[j, 1], B2[j, 2],
+                prev[i, j, 0], prev[i, j, 1], prev[i, j, 2],
+            )  # fmt: skip
             p1x, p1y, p1z = A1[i, 0] + s * ux, A1[i, 1] + s * uy, A1[i, 2] + s * uz
             p2x, p2y, p2z = A2[j, 0] + t * vx, A2[j, 1] + t * vy, A2[j, 2] + t * vz
-            wx, wy, wz = p1x - p2x, p1y - p2y, p1z - p2z
-            delta = math.sqrt(wx * wx + wy * wy + wz * wz)
-            if delta < NORMAL_EPS:
-                nx, ny, nz = fallback_normal(prev[i, j, 0], prev[i, j, 1], prev[i, j, 2], ux, uy, uz, vx, vy, vz)
-            else:
-                nx, ny, nz = wx / delta, wy / delta, wz / delta
             d[i, j] = delta - r1[i] - r2[j]
             pa[i, j, 0], pa[i, j, 1], pa[i, j, 2] = p1x - r1[i] * nx, p1y - r1[i] * ny, p1z - r1[i] * nz
             pb[i, j, 0], pb[i, j, 1], pb[i, j, 2] = p2x + r2[j] * nx, p2y + r2[j] * ny, p2z + r2[j] * nz
@@ -164,7 +201,7 @@ def capsule_sphere(
     sphere_radii: ArrayLike,
     prev_normals: ArrayLike | None = None,
 ) -> PairDistances:
-    """Capsule-sphere signed distances, spec Sec. 3.1 (``d = ||P - c|| - r - r_o``).
+    """Capsule-sphere signed distances, docs/algorithm.md §6.1 (``d = ||P - c|| - r - r_o``).
 
     Args:
         A: Capsule first endpoints [m], shape (C, 3).
@@ -188,7 +225,7 @@ def capsule_sphere(
 def capsule_plane(
     A: ArrayLike, B: ArrayLike, radius: ArrayLike, points: ArrayLike, normals: ArrayLike
 ) -> PairDistances:
-    """Capsule-plane signed distances, spec Sec. 3.2 (``d = min(s(A), s(B)) - r``, infinite planes).
+    """Capsule-plane signed distances, docs/algorithm.md §6.1 (``d = min(s(A), s(B)) - r``, infinite planes).
 
     Args:
         A: Capsule first endpoints [m], shape (C, 3).
@@ -222,7 +259,7 @@ def capsule_capsule(
     radius2: ArrayLike,
     prev_normals: ArrayLike | None = None,
 ) -> PairDistances:
-    """Capsule-capsule signed distances, spec Sec. 3.3 (robot link vs human limb or vs another link).
+    """Capsule-capsule signed distances, docs/algorithm.md §6.1 (robot link vs human limb or vs another link).
 
     Args:
         A1: First capsules' first endpoints [m], shape (C, 3).
@@ -257,15 +294,3 @@ def capsule_sphere_distance_unchecked(
     d, pa, pb, nrm, t = _outputs(c, n)
     _capsule_sphere_kernel(A, B, radius, centers, sphere_radii, np.zeros((c, n, 3)), d, pa, pb, nrm, t)
     return d
-
-
-@njit(cache=True)
-def geom_capsule_endpoints(geom_xpos, geom_xmat, geom_ids, half_lengths, A, B):  # pragma: no cover - jitted
-    """Endpoints of MuJoCo capsule geoms (centre +- half length along the geom z axis), into A and B."""
-    for i in range(geom_ids.shape[0]):
-        g = geom_ids[i]
-        h = half_lengths[i]
-        for r in range(3):
-            axis = geom_xmat[g, 3 * r + 2]
-            A[i, r] = geom_xpos[g, r] - h * axis
-            B[i, r] = geom_xpos[g, r] + h * axis

@@ -11,7 +11,7 @@ from pliant._types import FloatArray
 from pliant._validate import as_array
 from pliant.errors import ShapeError
 
-#: Influence distance of the workbench plane [m] (spec Sec. 11: at rho it biases the goal by 2-17 mm).
+#: Influence distance of the workbench plane [m] (docs/decisions.md: at rho it biases the goal by 2-17 mm).
 WORKBENCH_INFLUENCE = 0.10
 
 
@@ -26,8 +26,12 @@ def _rows(value: ArrayLike | None, width: int | None, name: str) -> FloatArray:
 class Obstacles:
     """A set of obstacles at one instant, stored as arrays (no per-obstacle objects).
 
-    Rows may contain NaN/inf (a faulty sensor); :meth:`sanitized` drops them and counts them, and the
-    avoidance layer calls it before any distance is computed. Shapes are always validated.
+    The constructor converts every array to float64 and validates its shape and row count; :meth:`trusted`
+    skips that (for internal producers). Values are not validated: rows may contain NaN/inf or a negative
+    radius (a faulty sensor). The avoidance kernel skips and counts such rows itself, per tick, by the rules of
+    :meth:`sanitized` (docs/algorithm.md §6.8), which makes a clean copy for code that needs one. The
+    controller's safety layer rejects a whole observation whose time stamp is not a finite real number or whose
+    finite values exceed ``SafetyParams.obstacle_bound`` (docs/algorithm.md §7.3).
 
     Attributes:
         sphere_centers: Sphere centres, world frame [m], shape (N, 3).
@@ -39,7 +43,8 @@ class Obstacles:
         capsule_A: First endpoints of obstacle capsules (e.g. human limbs) [m], shape (K, 3).
         capsule_B: Second endpoints [m], shape (K, 3).
         capsule_radii: Radii [m], shape (K,).
-        timestamp: Time of the observation [s]; ``None`` means "now" (never stale).
+        timestamp: Time of the observation [s]; ``None`` means "when the controller received it" (it then ages
+            from its arrival while it is reused).
     """
 
     sphere_centers: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))

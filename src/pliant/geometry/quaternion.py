@@ -1,4 +1,4 @@
-"""Unit quaternions ``[w, x, y, z]`` (Hamilton product) and rotation-vector Jacobians (spec §0).
+"""Unit quaternions ``[w, x, y, z]`` (Hamilton product) and rotation-vector Jacobians (docs/algorithm.md §1.2, §1.3).
 
 Two flavours of every per-tick operation:
 
@@ -7,8 +7,8 @@ Two flavours of every per-tick operation:
 * The plain names (``quat_mul``, ``quat_log``, ...) are numpy functions that broadcast over leading
   axes ``(..., 4)``; use them for demonstrations, logs and tests.
 
-Conventions (spec §0): ``log`` first forces ``w >= 0`` (shortest rotation), so ``2 log(Q)`` is the rotation
-vector ``θ k`` with ``θ ∈ [0, π]``; ``exp(r) = [cos‖r‖, sin‖r‖ r/‖r‖]``; the orientation error is
+Conventions (docs/algorithm.md §1.2): ``log`` first forces ``w >= 0`` (shortest rotation), so ``2 log(Q)`` is the
+rotation vector ``θ k`` with ``θ ∈ [0, π]``; ``exp(r) = [cos‖r‖, sin‖r‖ r/‖r‖]``; the orientation error is
 ``e = 2 log(Q1 ⊗ Q̄2)``; angular velocity is in the base frame, ``Q̇ = ½ [0, ω] ⊗ Q``.
 """
 
@@ -115,7 +115,7 @@ def quat_mul(a: ArrayLike, b: ArrayLike) -> FloatArray:
 
 
 def quat_log(q: ArrayLike) -> FloatArray:
-    """``log(Q)`` with the shortest-path sign (spec §0); ``(..., 3)``, norm θ/2."""
+    """``log(Q)`` with the shortest-path sign (docs/algorithm.md §1.2); ``(..., 3)``, norm θ/2."""
     arr = _as_quat(q)
     arr = np.where(arr[..., :1] < 0.0, -arr, arr)
     w = arr[..., 0]
@@ -127,7 +127,7 @@ def quat_log(q: ArrayLike) -> FloatArray:
 
 
 def quat_exp(r: ArrayLike) -> FloatArray:
-    """``exp(r) = [cos‖r‖, sin‖r‖ r/‖r‖]`` (spec §0); ``(..., 4)``."""
+    """``exp(r) = [cos‖r‖, sin‖r‖ r/‖r‖]`` (docs/algorithm.md §1.2); ``(..., 4)``."""
     v = _as_vec3(r, "r")
     phi = np.linalg.norm(v, axis=-1)
     small = phi < 1e-4

@@ -2,7 +2,7 @@
 
 Every motion maps time ``t`` [s] to a position [m] and a velocity [m/s]. ``t`` may be a float (returns shape
 (3,)) or a 1-D array of times (returns (T, 3)); the evaluation is plain numpy with no per-sample loop. The
-scenarios of ``spec/feasibility.md`` §1 use :class:`Sinusoid` (``c(t) = P − a·u·cos(2π f t)``) wrapped in
+scenarios S1 and S2 (docs/algorithm.md §8.2, §8.3) use :class:`Sinusoid` (``c(t) = P − a·u·cos(2π f t)``) wrapped in
 :class:`Park` (the spheres leave after ~7 s).
 """
 
@@ -95,8 +95,8 @@ class Static(Motion):
 class Sinusoid(Motion):
     """Harmonic motion between two points: ``c(t) = m − h·cos(2π f t + φ)``, ``m = (a+b)/2``, ``h = (b−a)/2``.
 
-    With ``phase = 0`` it starts at ``a`` (t = 0) and reaches ``b`` at t = 1/(2f). The spec's sine form
-    ``c_mid + ½Δ sin(2πft + φ')`` (algorithm.md §8 item 16) is ``phase = φ' − π/2``.
+    With ``phase = 0`` it starts at ``a`` (t = 0) and reaches ``b`` at t = 1/(2f). The sine form
+    ``c_mid + ½Δ sin(2πft + φ')`` is ``phase = φ' − π/2``.
 
     Attributes:
         a: First turning point [m], (3,).
@@ -125,7 +125,7 @@ class Sinusoid(Motion):
     def centered(
         cls, center: ArrayLike, amplitude: float, direction: ArrayLike, frequency: float, phase: float = 0.0
     ) -> Sinusoid:
-        """The feasibility.md §1 form ``c(t) = P − a·u·cos(2π f t + φ)``.
+        """The form ``c(t) = P − a·u·cos(2π f t + φ)`` of S1's spheres (docs/algorithm.md §8.2).
 
         Args:
             center: Mid point P [m], (3,).
@@ -253,7 +253,7 @@ class Park(Motion):
         motion: The motion before parking.
         after: Time the exit starts [s].
         to: Parking position [m], (3,) (e.g. far outside the workspace).
-        duration: Length of the smooth exit [s] (≥ 0; 0 = jump, as in feasibility.md S1).
+        duration: Length of the smooth exit [s] (≥ 0; 0 = jump, as S1's spheres do).
     """
 
     motion: Motion

@@ -79,7 +79,7 @@ class ObstacleScene:
         human_floor: Height of the floor the worker stands on [m] (the robot's workbench is z = 0; a worker
             beside the bench stands lower, e.g. -0.75).
         workbench_height: Height of the workbench plane z = h [m], or None for no plane.
-        workbench_influence: Influence distance of the plane [m] (spec §11).
+        workbench_influence: Influence distance of the plane [m] (docs/algorithm.md §6.2).
         perception: Sensor model used by :meth:`perceived`.
     """
 

@@ -4,7 +4,7 @@ A :class:`Perception` is called once per control tick with the *true* obstacles.
 sensor rate, adds Gaussian noise to every sphere centre and capsule endpoint, drops whole frames at random
 or inside blackout windows, and delivers each kept frame ``latency`` seconds after it was taken. Between
 deliveries the last delivered frame is held, and its ``timestamp`` is the time it was *taken*, so the
-controller can measure staleness (safety.md §A7 items 15-17). Undetected rows are removed from every frame.
+controller can measure staleness (docs/safety.md §3, catalogue #15-17). Undetected rows are removed from every frame.
 Planes (the workbench) are passed through: they are known, not sensed.
 """
 

@@ -2,7 +2,7 @@
 
 The joint placements are constants read once from Pinocchio's model of the URDF; per tick the
 kernel does the whole chain in one call (a Python loop over frames would cost ~20 us of glue,
-see spec performance_baseline Sec. 1). Checked against Pinocchio and MuJoCo in the tests.
+measured when the kernel was written). Checked against Pinocchio and MuJoCo in the tests.
 """
 
 from __future__ import annotations

@@ -18,14 +18,14 @@ from pliant._types import FloatArray
 from pliant.errors import ModelError
 
 #: Rotor inertia (armature) added to every joint in plant AND model [kg m^2].
-#: An assumption of the order of reflected motor inertias, not an iiwa datum (spec Sec. 11):
+#: An assumption of the order of reflected motor inertias, not an iiwa datum (docs/algorithm.md §2.3):
 #: without it the paper's orientation damping (20 Nms/rad) is unstable on joint 7 at a 1-3 ms cycle.
 DEFAULT_ARMATURE = 0.1
 
 #: Viscous joint damping of the plant [Nms/rad] (Drake's iiwa URDF value).
 DEFAULT_JOINT_DAMPING = 0.5
 
-#: A start configuration well away from singularities with a genuine elbow self-motion (spec Sec. 5.2) [rad].
+#: A start configuration well away from singularities with a genuine elbow self-motion (docs/algorithm.md §2.5) [rad].
 Q_START = np.array([0.0, 0.6, 0.0, -1.4, 0.0, 1.0, 0.0])
 Q_START.setflags(write=False)  # a shared module constant: copy it to modify
 

@@ -69,5 +69,5 @@ class Kinematics:
 
     @property
     def twist(self) -> FloatArray:
-        """Flange twist ``[v; omega] = J dq`` [m/s; rad/s], shape (6,)."""
+        """Flange twist ``[v; omega] = J dq`` [m/s; rad/s], shape (6,) (the controller's e_p rate, §1.5)."""
         return self.J @ self.dq

@@ -27,7 +27,7 @@ class RobotModel:
     Args:
         urdf_path: URDF to load; the shipped iiwa14 when ``None``.
         armature: Rotor inertia added to every joint [kg m^2] (scalar or per joint); must equal the
-            plant's (spec Sec. 11).
+            plant's (docs/algorithm.md §2.3).
         tool_length: Extension of the last capsule beyond the flange [m].
 
     Raises:
@@ -146,6 +146,24 @@ class RobotModel:
         as_array(q, (n,), "q")
         as_array(dq, (n,), "dq")
         raise NonFiniteError(f"q, dq: expected finite joint values, got {q}, {dq}")
+
+    def bias_terms(self, q: FloatArray, dq: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The velocity-product terms of the ``ideal`` impedance mode (docs/algorithm.md §4.3).
+
+        Args:
+            q: Joint positions [rad], shape (n,), finite.
+            dq: Joint velocities [rad/s], shape (n,), finite.
+
+        Returns:
+            ``dJ/dt dq`` of the flange, world-aligned, rows [linear; angular] [m/s^2; rad/s^2], shape (6,) (the
+            flange's classical acceleration at zero joint acceleration), and ``C(q, dq) dq + g(q)`` [Nm], shape (n,).
+        """
+        m, d = self.pin_model, self.pin_data
+        pin.forwardKinematics(m, d, q, dq, np.zeros_like(q))
+        acc = pin.getFrameClassicalAcceleration(m, d, self.flange_frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
+        dJdq = np.concatenate([acc.linear, acc.angular])
+        nle = pin.nonLinearEffects(m, d, q, dq).copy()
+        return dJdq, nle
 
     # -- reference implementations (pure Pinocchio; for tests and cross-checks) ----------------
     def reference_flange(self, q: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:

@@ -2,7 +2,13 @@
 
 A config says everything a run needs: plant, controller, DMP and avoidance parameters, the task (a
 sequence of shipped demonstrations with fixed or conveyor-borne goals), the obstacles and their motions,
-the human worker, perception faults, pushes, and the thresholds its checks use. Unknown keys are errors.
+the human worker, perception faults, pushes, and the thresholds its checks use.
+
+The parameter sections (``plant``, ``controller``, ``dmp``, ``avoidance``, ``safety``, ``perception``,
+``human``) are generated from the parameter dataclasses themselves (:mod:`pliant.scenarios.params_section`):
+every dataclass field can be set from YAML and by ``--set``, and the dataclass's own validation runs when
+the config is loaded. ``checks`` is the scenario's typed :class:`Checks` model. An unknown key anywhere
+is an error that lists the allowed keys.
 """
 
 from __future__ import annotations
@@ -10,30 +16,64 @@ from __future__ import annotations
 import copy
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Generic, Literal, TypeVar
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import Field, ValidationError, model_validator
 
+from pliant.avoidance.params import AvoidanceParams
+from pliant.control.params import ControllerParams, SafetyParams
+from pliant.dmp.params import DMPParams
 from pliant.errors import ScenarioError
+from pliant.perception.human import HumanWorker
+from pliant.perception.sensor import PerceptionModel
+from pliant.scenarios.params_section import ParamsSection, StrictSection, params_section
+from pliant.sim.scene import PlantOptions
 
 Vec3 = Annotated[list[float], Field(min_length=3, max_length=3)]
 Vec2 = Annotated[list[float], Field(min_length=2, max_length=2)]
 
-
-class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=False)
+_Strict = StrictSection
 
 
-class PlantConfig(_Strict):
-    """The simulated plant: physics step, control period, rotor inertia, friction, unmodelled payload."""
+# -- parameter sections: the dataclasses' own field lists -------------------------------------------
+class _PlantExtra(ParamsSection):
+    """Plant fields that are not :class:`~pliant.sim.scene.PlantOptions` (``floor`` is ``workbench``)."""
 
-    timestep: float = Field(0.001, gt=0, le=0.01, description="physics step [s]")
+    EXTRA: ClassVar[tuple[str, ...]] = ("control_dt",)
     control_dt: float = Field(0.001, gt=0, le=0.01, description="control period [s], multiple of timestep")
-    armature: float = Field(0.1, ge=0, description="rotor inertia per joint, plant and model [kg m^2]")
-    joint_damping: float = Field(0.5, ge=0, description="viscous joint friction [Nms/rad]")
-    joint_friction: float = Field(0.0, ge=0, description="Coulomb joint friction [Nm]")
-    payload_mass: float = Field(0.0, ge=0, description="unmodelled payload at the flange [kg]")
+
+
+class _HumanExtra(ParamsSection):
+    """Scenario-level fields of the human worker (perception and physics), beside :class:`HumanWorker`'s."""
+
+    EXTRA: ClassVar[tuple[str, ...]] = ("floor", "detected", "undetected", "physical")
+    floor: float = Field(0.0, description="height of the floor the worker stands on [m] (bench top is 0)")
+    detected: bool = True
+    undetected: list[str] = Field(default_factory=list, description="spheres the perception misses")
+    physical: list[str] = Field(default_factory=list, description="spheres that are physical spring bodies")
+
+
+if TYPE_CHECKING:  # generated models: to a type checker, their fields are the dataclasses' (checked at run time)
+    from typing import TypeAlias
+
+    PlantConfig: TypeAlias = Any
+    ControllerConfig: TypeAlias = Any
+    DMPConfig: TypeAlias = Any
+    AvoidanceConfig: TypeAlias = Any
+    SafetyConfig: TypeAlias = Any
+    PerceptionConfig: TypeAlias = Any
+    HumanConfig: TypeAlias = Any
+else:
+    #: The simulated plant: :class:`~pliant.sim.scene.PlantOptions` (``floor`` is ``workbench``) + ``control_dt``.
+    PlantConfig = params_section(PlantOptions, exclude=("floor",), base=_PlantExtra)
+    ControllerConfig = params_section(ControllerParams)
+    DMPConfig = params_section(DMPParams)
+    AvoidanceConfig = params_section(AvoidanceParams)
+    SafetyConfig = params_section(SafetyParams)
+    PerceptionConfig = params_section(PerceptionModel)
+    #: The human worker: every :class:`~pliant.perception.human.HumanWorker` field + floor, perception, physics.
+    HumanConfig = params_section(HumanWorker, base=_HumanExtra)
 
 
 class MotionConfig(_Strict):
@@ -99,34 +139,6 @@ class ObstacleConfig(_Strict):
         return self
 
 
-class HumanConfig(_Strict):
-    """The human worker (see :class:`pliant.perception.human.HumanWorker`)."""
-
-    start: Vec2
-    work_position: Vec2
-    reach_target: Vec3
-    heading: float | None = None
-    arm: Literal["right", "left"] = "right"
-    t_enter: float = 0.0
-    walk_speed: float = 1.0
-    reach_speed: float = 1.5
-    reach_pause: float = 0.3
-    work_amplitude: float = 0.03
-    work_frequency: float = 1.0
-    floor: float = Field(0.0, description="height of the floor the worker stands on [m] (bench top is 0)")
-    detected: bool = True
-    undetected: list[str] = Field(default_factory=list, description="spheres the perception misses")
-    physical: list[str] = Field(default_factory=list, description="spheres that are physical spring bodies")
-
-
-class PerceptionConfig(_Strict):
-    rate: float = Field(1000.0, gt=0, description="[Hz]")
-    latency: float = Field(0.0, ge=0, description="[s]")
-    noise_std: float = Field(0.0, ge=0, description="[m]")
-    dropout: float = Field(0.0, ge=0, le=1)
-    seed: int = 0
-
-
 class PushConfig(_Strict):
     """An external force at the flange (an unperceived push) over [start, end)."""
 
@@ -156,18 +168,49 @@ class MovementConfig(_Strict):
     goal: GoalConfig = Field(default_factory=lambda: GoalConfig())
 
 
-class ScenarioConfig(_Strict):
-    """One simulated experiment."""
+class VideoConfig(_Strict):
+    """Options of ``--video``."""
+
+    camera: str = Field("overview", description="MuJoCo camera name")
+    fps: int = Field(30, gt=0, description="frames per second [1/s]")
+
+
+class Checks(_Strict):
+    """Thresholds every scenario's report checks (docs/algorithm.md §8); each scenario extends them.
+
+    Every report also fails when any joint passes its position limit (by more than
+    ``min_joint_limit_margin`` below zero) or when a contact force exceeds its ISO/TS 15066 limit.
+    """
+
+    min_perceived_clearance: float = Field(
+        0.03, ge=0.0, description="true capsule distance to every perceived obstacle, the workbench too [m]"
+    )
+    goal_tolerance: float = Field(0.01, gt=0.0, description="settled flange distance to the goal [m]")
+    settle_window: float = Field(
+        0.5, gt=0.0, description="the settled error is the maximum over this last stretch of a movement [s]"
+    )
+    min_joint_limit_margin: float = Field(
+        0.0, description="smallest allowed distance of q to a joint position limit [rad] (0: the limit itself)"
+    )
+
+
+ChecksT = TypeVar("ChecksT", bound=Checks)
+
+
+class ScenarioConfig(_Strict, Generic[ChecksT]):
+    """One simulated experiment; ``checks`` is the scenario's :class:`Checks` model."""
 
     name: str
     description: str = ""
     duration: float = Field(gt=0, description="simulated time [s]")
     start_q: Annotated[list[float], Field(min_length=7, max_length=7)]
     plant: PlantConfig = Field(default_factory=lambda: PlantConfig())
-    controller: dict[str, Any] = Field(default_factory=dict, description="ControllerParams fields")
-    dmp: dict[str, Any] = Field(default_factory=dict, description="DMPParams fields")
-    avoidance: dict[str, Any] | None = Field(default_factory=dict, description="AvoidanceParams; null: off")
-    safety: dict[str, Any] = Field(default_factory=dict, description="SafetyParams fields")
+    controller: ControllerConfig = Field(default_factory=lambda: ControllerConfig())
+    dmp: DMPConfig = Field(default_factory=lambda: DMPConfig())
+    avoidance: AvoidanceConfig | None = Field(
+        default_factory=lambda: AvoidanceConfig(), description="null: avoidance off"
+    )
+    safety: SafetyConfig = Field(default_factory=lambda: SafetyConfig())
     task: list[MovementConfig] = Field(min_length=1)
     obstacles: list[ObstacleConfig] = Field(default_factory=list)
     human: HumanConfig | None = None
@@ -175,8 +218,15 @@ class ScenarioConfig(_Strict):
     pushes: list[PushConfig] = Field(default_factory=list)
     conveyor: ConveyorConfig | None = None
     workbench: bool = True
-    checks: dict[str, Any] = Field(default_factory=dict, description="thresholds used by the scenario's report")
-    video: dict[str, Any] = Field(default_factory=dict, description="camera/fps options for --video")
+    checks: ChecksT
+    video: VideoConfig = Field(default_factory=lambda: VideoConfig())
+
+    @model_validator(mode="before")
+    @classmethod
+    def _default_checks(cls, data: Any) -> Any:
+        if isinstance(data, dict) and data.get("checks") is None:
+            data = {**data, "checks": {}}
+        return data
 
 
 # -- loading and overrides --------------------------------------------------------------------------
@@ -226,14 +276,36 @@ def apply_overrides(data: dict[str, Any], overrides: list[str] | tuple[str, ...]
     return out
 
 
-def validate(data: dict[str, Any]) -> ScenarioConfig:
-    """Validate a config mapping; errors name every bad key and what was expected."""
+def checks_model(name: object) -> type[Checks]:
+    """The :class:`Checks` model of a registered scenario (the base model for any other name)."""
+    from pliant.scenarios import registry
+
+    return registry.checks_model(str(name)) if name in registry.names() else Checks
+
+
+def validate(data: dict[str, Any], checks: type[Checks] | None = None) -> ScenarioConfig[Any]:
+    """Validate a config mapping; errors name every bad key and what was expected.
+
+    Args:
+        data: The config mapping (YAML with overrides applied).
+        checks: The scenario's :class:`Checks` model; default: the registered scenario's of ``data["name"]``.
+
+    Raises:
+        ScenarioError: listing each bad key (``section.key: ...``); unknown keys list the allowed ones.
+    """
+    model = ScenarioConfig[checks or checks_model(data.get("name"))]  # type: ignore[misc, valid-type]
     try:
-        return ScenarioConfig.model_validate(data)
+        return model.model_validate(data)
     except ValidationError as exc:
-        lines = []
-        for err in exc.errors():
-            loc = ".".join(str(x) for x in err["loc"])
-            lines.append(f"  {loc}: {err['msg']}")
+        lines = [f"  {_where(err)}: {err['msg']}" for err in exc.errors()]
         name = data.get("name", "?")
         raise ScenarioError(f"invalid config for scenario {name!r}:\n" + "\n".join(lines)) from None
+
+
+def _where(err: Any) -> str:
+    """Dotted location of a validation error, down to the key it names."""
+    loc = [str(x) for x in err["loc"]]
+    ctx = err.get("ctx") or {}
+    if err["type"] in ("unknown_key", "params_error") and "key" in ctx:
+        loc.append(str(ctx["key"]))
+    return ".".join(loc) or "<config>"

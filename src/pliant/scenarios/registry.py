@@ -7,14 +7,15 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import ModuleType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from pliant.errors import ScenarioError
 from pliant.scenarios import s1_three_spheres, s2_elbow, s3_push, s4_assembly
-from pliant.scenarios.build import ScenarioSetup
-from pliant.scenarios.config import ScenarioConfig, apply_overrides, config_path, load_yaml, validate
-from pliant.scenarios.runner import run_config
+from pliant.scenarios.config import Checks, ScenarioConfig, apply_overrides, config_path, load_yaml, validate
 from pliant.sim.log import RunLog
+
+if TYPE_CHECKING:
+    from pliant.scenarios.build import ScenarioSetup
 
 _MODULES: dict[str, ModuleType] = {m.NAME: m for m in (s1_three_spheres, s2_elbow, s3_push, s4_assembly)}
 
@@ -25,11 +26,17 @@ def names() -> list[str]:
 
 
 def module(name: str) -> ModuleType:
-    """The scenario's module (``NAME``, ``TITLE``, ``NEEDS_FREE_RUN``, ``report``)."""
+    """The scenario's module (``NAME``, ``TITLE``, ``NEEDS_FREE_RUN``, ``Checks``, ``report``)."""
     try:
         return _MODULES[name]
     except KeyError:
         raise ScenarioError(f"unknown scenario {name!r}; expected one of {names()}") from None
+
+
+def checks_model(name: str) -> type[Checks]:
+    """The scenario's typed :class:`~pliant.scenarios.config.Checks` model (its thresholds with units)."""
+    model: type[Checks] = module(name).Checks
+    return model
 
 
 def default_config(name: str) -> dict[str, Any]:
@@ -40,7 +47,7 @@ def default_config(name: str) -> dict[str, Any]:
 
 def load(name: str, overrides: Sequence[str] = ()) -> ScenarioConfig:
     """The validated config of ``name`` with ``key.sub=value`` overrides applied."""
-    return validate(apply_overrides(default_config(name), list(overrides)))
+    return validate(apply_overrides(default_config(name), list(overrides)), checks_model(name))
 
 
 @dataclass
@@ -69,6 +76,8 @@ def run(
     Scenarios that compare with an obstacle-free run (``NEEDS_FREE_RUN``) make one first, unless ``free``
     passes one in (variants that differ only in obstacle handling can share it).
     """
+    from pliant.scenarios.runner import run_config
+
     mod = module(name)
     config = load(name, overrides)
     if mod.NEEDS_FREE_RUN and free is None:
@@ -97,9 +106,6 @@ def run(
 
             opts = config.video
             result.files.append(
-                replay_log(
-                    setup.model, log, out / "video.mp4", fps=int(opts.get("fps", 30)),
-                    camera=str(opts.get("camera", "overview")), progress=progress,
-                )
-            )  # fmt: skip
+                replay_log(setup.model, log, out / "video.mp4", fps=opts.fps, camera=opts.camera, progress=progress)
+            )
     return result

@@ -1,12 +1,20 @@
-"""S2, paper Figs. 3c-d, 6: a sphere passes the elbow; the avoidance works mostly in the nullspace."""
+"""S2, paper Figs. 3c-d, 6: a sphere passes the elbow; the avoidance works mostly in the nullspace.
+
+The paper's "mostly in the nullspace" is checked as a bound on the flange: while a perceived sphere is
+inside the influence distance, the flange stays within ``max_flange_deviation`` of the obstacle-free run
+(docs/algorithm.md §8, docs/decisions.md).
+"""
 
 from __future__ import annotations
 
 from typing import Any
 
 import numpy as np
+from pydantic import Field
 
-from pliant.scenarios._common import base_report
+from pliant.analysis.report import base_report, deviation_while_avoiding
+from pliant.scenarios import config
+from pliant.scenarios._common import common_checks
 from pliant.sim.log import RunLog
 
 NAME = "s2_elbow"
@@ -17,16 +25,35 @@ NEEDS_FREE_RUN = True
 ELBOW_CAPSULES = (1, 2, 3)  # C2 (upper arm), C3 (forearm), C4 (0-based indices into true_clearance)
 
 
+class Checks(config.Checks):
+    """S2: elbow clearance, and how far the flange leaves its obstacle-free path while the elbow avoids."""
+
+    min_elbow_clearance: float = Field(0.03, ge=0.0, description="true distance of capsules C2-C4 [m]")
+    max_flange_deviation: float = Field(
+        0.03, gt=0.0, description="flange distance to the obstacle-free run while avoiding [m]"
+    )
+    min_elbow_displacement: float = Field(
+        0.1, ge=0.0, description="the elbow must really move away from its obstacle-free path [m]"
+    )
+
+
 def report(log: RunLog, free: RunLog | None = None) -> dict[str, Any]:
-    """Elbow clearance; elbow displacement and flange deviation from the obstacle-free run."""
-    out = base_report(log)
-    elbow_clear = float(np.nanmin(log["true_clearance"][:, list(ELBOW_CAPSULES)]))
-    out["elbow_clearance_m"] = elbow_clear
-    if free is not None:
-        n = min(log.length, free.length)
-        out["elbow_displacement_max_m"] = float(np.max(np.linalg.norm(log["elbow"][:n] - free["elbow"][:n], axis=1)))
-        out["flange_deviation_max_m"] = float(np.max(np.linalg.norm(log["p"][:n] - free["p"][:n], axis=1)))
-        out["elbow_to_flange_ratio"] = out["elbow_displacement_max_m"] / max(out["flange_deviation_max_m"], 1e-9)
+    """Elbow clearance; elbow displacement and flange deviation from the obstacle-free run while avoiding."""
+    checks = Checks.model_validate(log.config.get("checks", {}))
+    out = base_report(log, checks.settle_window)
+    out["elbow_clearance_m"] = float(np.nanmin(log["true_clearance"][:, list(ELBOW_CAPSULES)]))
+    flange, seconds = deviation_while_avoiding(log, "p", "reference_free_p")
+    elbow, _ = deviation_while_avoiding(log, "elbow", "reference_free_elbow")
+    out["avoiding_s"] = seconds
+    out["flange_deviation_max_m"] = flange
+    out["elbow_displacement_max_m"] = elbow
+    out["elbow_to_flange_ratio"] = None if flange is None or elbow is None else elbow / max(flange, 1e-9)
     out["k_v"] = log.config.get("dmp", {}).get("k_v")
-    out["passed"] = {"elbow_clearance": elbow_clear > log.config.get("checks", {}).get("min_elbow_clearance", 0.03)}
+    out["passed"] = {
+        **common_checks(out, checks),
+        "elbow_clearance": out["elbow_clearance_m"] >= checks.min_elbow_clearance,
+        "goal": out["final_goal_error_m"] < checks.goal_tolerance,
+        "elbow_moved": elbow is not None and elbow >= checks.min_elbow_displacement,
+        "flange_mostly_still": flange is not None and flange <= checks.max_flange_deviation,
+    }
     return out

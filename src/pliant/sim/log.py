@@ -1,4 +1,9 @@
-"""Run logs: preallocated arrays of every per-tick signal, saved to / loaded from HDF5 with the run's config."""
+"""Run logs: preallocated arrays of every per-tick signal, saved to / loaded from HDF5 with the run's config.
+
+A log is plain arrays and JSON: it knows no controller type, so reading a saved run and drawing its figures
+imports neither the controller, Pinocchio nor numba. What one control tick writes into it is the closed loop's
+business (:func:`pliant.sim.loop.record_tick`).
+"""
 
 from __future__ import annotations
 
@@ -11,10 +16,10 @@ import h5py
 import numpy as np
 
 from pliant._types import FloatArray
-from pliant.control.controller import ControlOutput
 from pliant.errors import ConfigError
 
-#: name -> shape of one sample (the signals every figure and check needs)
+#: name -> shape of one sample: the signals of one control tick that every figure and check needs
+#: (written by :func:`pliant.sim.loop.record_tick`)
 CHANNELS: dict[str, tuple[int, ...]] = {
     "t": (),
     "q": (7,),
@@ -41,6 +46,7 @@ CHANNELS: dict[str, tuple[int, ...]] = {
     "dmp_index": (),
     "dropped": (),
     "goal": (3,),
+    "push_force": (3,),
 }
 
 
@@ -67,40 +73,6 @@ class RunLog:
         """Preallocate ``n_ticks`` samples (NaN-filled) of every channel in ``CHANNELS`` and ``extra``."""
         shapes = {**CHANNELS, **(extra or {})}
         return cls({k: np.full((n_ticks, *s), np.nan) for k, s in shapes.items()})
-
-    def record(self, out: ControlOutput, q: FloatArray, dq: FloatArray) -> None:
-        """Append one control tick."""
-        i = self.length
-        c = self.channels
-        ref = out.reference
-        c["t"][i] = out.t
-        c["q"][i] = q
-        c["dq"][i] = dq
-        c["tau_cmd"][i] = out.tau_cmd
-        c["tau_gravity"][i] = out.tau_gravity
-        c["tau_task"][i] = out.tau_task
-        c["tau_null"][i] = out.tau_null
-        c["p"][i] = out.p
-        c["Q"][i] = out.Q
-        c["y"][i] = ref.y
-        c["dy"][i] = ref.dy
-        c["Q_d"][i] = ref.Q_d
-        c["e_p"][i] = out.e_p
-        c["e_o"][i] = out.e_o
-        c["time_scale"][i] = ref.time_scale
-        c["phase"][i] = ref.x
-        c["flags"][i] = out.flags
-        c["dmp_index"][i] = out.dmp_index
-        c["goal"][i] = out.goal
-        sig = out.avoidance
-        if sig is not None:
-            c["m"][i] = sig.m
-            c["d_min"][i] = sig.d_min
-            c["capsule_min_distance"][i] = sig.capsule_min_distance
-            c["dq_obs"][i] = sig.dq_obs
-            c["v_obs"][i] = sig.v_obs
-            c["dropped"][i] = sig.dropped
-        self.length = i + 1
 
     def finish(self) -> RunLog:
         """Trim every channel to the recorded length."""

@@ -1,24 +1,57 @@
-"""The fixed-step closed loop: robot state -> controller -> torque -> physics (zero-order hold)."""
+"""The fixed-step closed loop: world -> plant, robot state -> controller -> torque -> physics (zero-order hold).
+
+Data flows one way, as values. Each control period at time t:
+
+1. ``world(t)`` returns a :class:`WorldSample`: what perception delivers to the controller, the true obstacles,
+   the positions of the scene's boxes and the force that pushes the flange;
+2. the sim layer applies it: :meth:`GroundTruth.place` moves the obstacle bodies, the plant holds the push;
+3. the controller computes the torque from the state read now, the plant steps ``control_dt``;
+4. :func:`record_tick` writes the tick into the log, and the ground truth's measurement of the new physics
+   state (:meth:`GroundTruth.measure`, returned as values) is stored beside it.
+
+Nothing writes into the plant's MuJoCo data but the sim layer, and nothing reaches back into the loop.
+"""
 
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 
+import numpy as np
 from tqdm import tqdm
 
 from pliant._types import FloatArray
-from pliant.control.controller import Controller
+from pliant.control.controller import Controller, ControlOutput
+from pliant.control.state import RobotState
 from pliant.geometry.obstacles import Obstacles
+from pliant.sim.ground_truth import GroundTruth
 from pliant.sim.log import RunLog
 from pliant.sim.plant import MuJoCoPlant
 
-#: Called before each control tick with (t, plant); returns the obstacles the controller sees, or None.
-TickHook = Callable[[float, MuJoCoPlant], "Obstacles | None"]
-#: Returns (goal position [m], goal velocity [m/s]) at time t, for a moving goal.
-GoalFn = Callable[[float], "tuple[FloatArray, FloatArray]"]
-#: Called after each physics step with (tick index, plant, log) to record extra channels.
-RecordHook = Callable[[int, MuJoCoPlant, RunLog], None]
+_NO_PUSH = np.zeros(3)
+_NO_PUSH.setflags(write=False)
+
+
+@dataclass(frozen=True, slots=True)
+class WorldSample:
+    """The world at one control tick, as values (a function of time alone makes it).
+
+    Attributes:
+        seen: What perception delivers to the controller now; ``None``: no new observation this tick.
+        truth: The true obstacles now (sphere rows in the slot order of the ground truth), or ``None``.
+        boxes: Positions (B, 3) [m] of the ground truth's boxes (e.g. a chassis on a conveyor), or ``None``.
+        push: World-frame force on the flange point (3,) [N], held for the period; ``None``: no push.
+    """
+
+    seen: Obstacles | None = None
+    truth: Obstacles | None = None
+    boxes: FloatArray | None = None
+    push: FloatArray | None = None
+
+
+#: The world as a function of time [s].
+WorldFn = Callable[[float], WorldSample]
 
 
 def run_closed_loop(
@@ -26,37 +59,47 @@ def run_closed_loop(
     plant: MuJoCoPlant,
     duration: float,
     *,
-    on_tick: TickHook | None = None,
-    goal: GoalFn | None = None,
-    record: RecordHook | None = None,
-    extra_channels: dict[str, tuple[int, ...]] | None = None,
+    world: WorldFn | None = None,
+    ground_truth: GroundTruth | None = None,
     progress: bool = False,
     stop_when_done: bool = False,
     desc: str = "simulating",
 ) -> RunLog:
     """Run ``duration`` seconds of simulated time and return the log.
 
-    The controller must already be reset at the plant's state (``controller.reset(plant.read())``).
-    Each control period: ``on_tick`` moves obstacles/pushes and returns what perception delivers; the
-    controller computes the torque from the state read now; the plant steps ``control_dt`` under zero-order
-    hold. MuJoCo warnings are stored in ``log.meta["warnings"]``.
+    The controller must already be reset at the plant's state (``controller.reset(plant.read())``); a moving
+    goal enters through the controller's ``goals``. Without ``world`` the controller sees no new observation
+    and nothing pushes; without ``ground_truth`` (or a sample without ``truth``) the obstacle bodies stay
+    where they are and no ground truth is logged. MuJoCo warnings are stored in ``log.meta["warnings"]``.
+
+    Args:
+        controller: The controller, reset at the plant's state.
+        plant: The plant.
+        duration: Simulated time [s]; ``round(duration / control_dt)`` ticks.
+        world: ``t -> WorldSample``, called once per tick before the controller.
+        ground_truth: Places the true obstacles and measures clearances and contacts (its channels are logged).
+        progress: Show a progress bar.
+        stop_when_done: End when the controller's task is done.
+        desc: Progress-bar label.
     """
     n_ticks = round(duration / plant.control_dt)
-    log = RunLog.allocate(n_ticks, extra_channels)
+    log = RunLog.allocate(n_ticks, ground_truth.channels if ground_truth is not None else None)
     bar = tqdm(total=n_ticks, desc=desc, unit="tick", disable=not progress, mininterval=0.5, leave=False)
     wall = time.perf_counter()
+    empty = WorldSample()
     for k in range(n_ticks):
         state = plant.read()
-        obstacles = on_tick(state.t, plant) if on_tick is not None else None
-        if goal is not None:
-            g, dg = goal(state.t)
-            out = controller.step(state, obstacles, goal_p=g, dgoal_p=dg)
-        else:
-            out = controller.step(state, obstacles)
+        sample = world(state.t) if world is not None else empty
+        truth = sample.truth if ground_truth is not None else None
+        if truth is not None and ground_truth is not None:
+            ground_truth.place(plant, truth.sphere_centers, sample.boxes)
+        push = sample.push if sample.push is not None else _NO_PUSH
+        plant.push_flange(push)
+        out = controller.step(state, sample.seen)
         plant.send(out.tau_cmd)
-        log.record(out, state.q, state.dq)
-        if record is not None:
-            record(k, plant, log)
+        record_tick(log, k, out, state, push)
+        if truth is not None and ground_truth is not None:
+            store(log, k, ground_truth.measure(plant, truth))
         if progress and (k + 1) % 500 == 0:
             bar.update(500)
         if stop_when_done and controller.done:
@@ -67,3 +110,53 @@ def run_closed_loop(
     log.meta["warnings"] = plant.warnings()
     log.meta["real_time_factor"] = log.length * plant.control_dt / max(log.meta["wall_time_s"], 1e-9)
     return log.finish()
+
+
+def record_tick(log: RunLog, i: int, out: ControlOutput, state: RobotState, push: FloatArray) -> None:
+    """Write control tick ``i`` into the log's :data:`~pliant.sim.log.CHANNELS` and set its length to ``i + 1``.
+
+    Args:
+        log: A log allocated for at least ``i + 1`` ticks.
+        i: Tick index.
+        out: What the controller returned.
+        state: The measured state the controller was given (``q``, ``dq`` are logged from it).
+        push: The force that pushed the flange during the period [N].
+    """
+    c = log.channels
+    ref = out.reference
+    c["t"][i] = out.t
+    c["q"][i] = state.q
+    c["dq"][i] = state.dq
+    c["tau_cmd"][i] = out.tau_cmd
+    c["tau_gravity"][i] = out.tau_gravity
+    c["tau_task"][i] = out.tau_task
+    c["tau_null"][i] = out.tau_null
+    c["p"][i] = out.p
+    c["Q"][i] = out.Q
+    c["y"][i] = ref.y
+    c["dy"][i] = ref.dy
+    c["Q_d"][i] = ref.Q_d
+    c["e_p"][i] = out.e_p
+    c["e_o"][i] = out.e_o
+    c["time_scale"][i] = ref.time_scale
+    c["phase"][i] = ref.x
+    c["flags"][i] = out.flags
+    c["dmp_index"][i] = out.dmp_index
+    c["goal"][i] = out.goal
+    c["push_force"][i] = push
+    sig = out.avoidance
+    if sig is not None:
+        c["m"][i] = sig.m
+        c["d_min"][i] = sig.d_min
+        c["capsule_min_distance"][i] = sig.capsule_min_distance
+        c["dq_obs"][i] = sig.dq_obs
+        c["v_obs"][i] = sig.v_obs
+        c["dropped"][i] = sig.dropped
+    log.length = i + 1
+
+
+def store(log: RunLog, i: int, values: Mapping[str, FloatArray | float]) -> None:
+    """Write named per-tick values (e.g. a ground-truth measurement) into tick ``i`` of the log's channels."""
+    c = log.channels
+    for name, value in values.items():
+        c[name][i] = value

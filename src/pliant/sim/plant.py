@@ -75,7 +75,10 @@ class MuJoCoPlant:
 
     def push_flange(self, force: ArrayLike) -> None:
         """An external force [N] (world frame) at the flange point, held until changed (zeros: release)."""
-        self._force = np.asarray(force, dtype=float).copy()
+        f = np.asarray(force, dtype=float)
+        if np.array_equal(f, self._force):
+            return
+        self._force = f.copy()
         self._pushing = bool(self._force.any())
         if not self._pushing:
             self.data.qfrc_applied[:] = 0.0
@@ -89,6 +92,20 @@ class MuJoCoPlant:
 
     def mocap_index(self, name: str) -> int:
         return self._mocap[name]
+
+    def flange_position(self) -> FloatArray:
+        """The flange point in the world [m] at the current state (after :meth:`reset` or a step), a copy."""
+        return self.data.site_xpos[self._flange_site].copy()
+
+    def bias_torque(self) -> FloatArray:
+        """MuJoCo's bias force of the robot's joints (gravity + Coriolis, without damping) [Nm], a copy."""
+        return self.data.qfrc_bias[self.vadr].copy()
+
+    def mass_matrix(self) -> FloatArray:
+        """The robot's joint-space inertia matrix (n, n) [kg m^2] (rotor armature included) at the current state."""
+        full = np.zeros((self.model.nv, self.model.nv))
+        mujoco.mj_fullM(self.model, self.data, full)
+        return full[np.ix_(self.vadr, self.vadr)]
 
     def warnings(self) -> dict[str, int]:
         """MuJoCo's warning counters that are non-zero (bad qpos/qvel/qacc, contact overflow, ...)."""

@@ -1,7 +1,7 @@
 # ISO/TS 15066:2016 "Robots and robotic devices - Collaborative robots", Annex A (informative):
 #   Table A.2  biomechanical limits (quasi-static force and pressure; transient = 2 x quasi-static),
 #   Table A.3  body model (effective spring constant K and effective mass m_H per body region).
-# Transcribed from the project's reference /work/shared/spec/safety.md section A1, which matches the tables as
+# The values are those of docs/safety.md section 1.1, which match the tables as
 # reproduced verbatim in a public ROS 2 safety controller citing Pupa et al., RA-L 2021 (arXiv 2103.01818).
 # Pressure data: University of Mainz pain-onset study (100 adults, 1.4 x 1.4 cm probe, 75th percentile);
 # force data: literature review (AIS 1). No transient contact is permitted for skull/forehead and face.
@@ -11,7 +11,7 @@
 # stiffness [N/m] (Table A.3 gives N/mm: value x 1000); effective mass [kg].
 # transient_force_N: null means "transient contact not permitted".
 # Pressures per specific area: [quasi-static, transient]; "D"/"ND" = dominant / non-dominant hand.
-source: "ISO/TS 15066:2016 Annex A, Tables A.2 and A.3 (via spec/safety.md A1)"
+source: "ISO/TS 15066:2016 Annex A, Tables A.2 and A.3 (see docs/safety.md section 1)"
 regions:
   skull_forehead:
     quasi_static_force_N: 130

@@ -3,7 +3,7 @@
      Kinematics (joint origins, axes) and limits: Drake iiwa14_no_collision.urdf (KUKA data sheet values).
      Masses and centres of mass: Drake iiwa14_no_collision.urdf. Inertia diagonals: Drake values with the
      MuJoCo Menagerie inertial-frame orientations applied (links 1, 2, 4, 6: smallest moment about the long axis).
-     Capsules (pliant_capsule elements, ignored by URDF parsers): spec 6.4, radii "enclosing" set. -->
+     Capsules (pliant_capsule elements, ignored by URDF parsers): docs/algorithm.md §2.4, radii "enclosing" set. -->
 <robot name="iiwa14">
   <link name="iiwa_link_0">
     <inertial>

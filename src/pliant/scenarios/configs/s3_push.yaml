@@ -24,7 +24,12 @@ obstacles:
              points: [[0.30, 0.90, 0.54], [0.30, 0.62, 0.54], [0.30, 0.45, 0.54], [0.30, 0.33, 0.54],
                       [0.30, 0.33, 0.54], [0.30, 0.95, 0.84]]}
 checks:
-  min_time_scale_in_contact: 10.0   # tau / tau0 while the hand presses (after the first 0.3 s of contact)
-  contact_settle_s: 0.3             # [s] from first contact until e_p has built up past c_sig
-  goal_tolerance: 0.01              # [m]
+  # eq. 4: tau/tau0 = 1 + exp(a_sig (|e_p| - c_sig)) passes 10 / 100 once |e_p| is ln 9 / a_sig = 22 mm and
+  # ln 99 / a_sig = 46 mm past c_sig; the hand pushes the flange back at >= 0.15 m/s: 0.15 s and 0.31 s
+  max_delay_to_ratio_10: 0.15       # |e_p| > c_sig until tau/tau0 >= 10 [s]
+  max_delay_to_ratio_100: 0.31      # |e_p| > c_sig until tau/tau0 >= 100 [s]
+  max_resume_delay: 0.5             # release until tau/tau0 < 1.1 [s]
+  min_contact_time: 1.0             # the hand really pressed [s]
+  min_perceived_clearance: 0.03     # true distance to the static sphere and the workbench [m]
+  goal_tolerance: 0.01              # settled flange distance to the goal over the last settle_window [m]
 video: {camera: overview, fps: 30}

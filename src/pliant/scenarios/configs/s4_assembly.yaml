@@ -32,5 +32,7 @@ human:
   undetected: [hand_r]
   physical: [hand_r]
 checks:
-  place_tolerance: 0.01   # flange to the chassis slot when each place movement ends [m]
+  place_tolerance: 0.01            # max flange distance to the slot over the last settle_window of a place [m]
+  settle_window: 0.5               # [s]
+  min_perceived_clearance: 0.03    # true distance to the perceived spheres of the worker and the workbench [m]
 video: {camera: overview, fps: 30}
