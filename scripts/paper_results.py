@@ -42,26 +42,31 @@ def _fmt(value: object, unit: str = "", scale: float = 1.0) -> str:
 
 
 def main() -> None:
-    print("| run | min true clearance | final goal error | scenario numbers | checks | RTF |")
-    print("|---|---|---|---|---|---|")
+    cols = ["run", "min true clearance", "to perceived obstacles", "settled goal error", "numbers", "checks", "RTF"]
+    print("| " + " | ".join(cols) + " |")
+    print("|---|---|---|---|---|---|---|")
     for title, name, overrides in VARIANTS:
         t0 = time.perf_counter()
         r = registry.run(name, overrides, figures=False).report
         extra = []
-        if "goal_error_at_1.5T_m" in r:
-            extra.append(f"goal error at 1.5 T {_fmt(r['goal_error_at_1.5T_m'], ' mm', 1e3)}")
+        if "goal_error_at_deadline_m" in r:
+            extra.append(f"settled goal error at 1.5 T {_fmt(r['goal_error_at_deadline_m'], ' mm', 1e3)}")
         if "elbow_clearance_m" in r:
             extra.append(f"elbow clearance {_fmt(r['elbow_clearance_m'], ' m')}")
             extra.append(f"elbow moved {_fmt(r.get('elbow_displacement_max_m'), ' m')}")
-            extra.append(f"flange deviated {_fmt(r.get('flange_deviation_max_m'), ' m')}")
-        if "time_scale_ratio_min_while_pressed" in r:
-            extra.append(f"min τ/τ0 while pressed {_fmt(r['time_scale_ratio_min_while_pressed'])}")
-            extra.append(f"resumed after {_fmt(r.get('resume_delay_s'), ' s')}")
+            extra.append(f"flange deviated {_fmt(r.get('flange_deviation_max_m'), ' m')} while avoiding")
+        stop = r.get("stop")
+        if isinstance(stop, dict):
+            late = None if stop["t_error"] is None else stop["t_error"] - stop["t_contact"]
+            extra.append(
+                f"‖e_p‖ > c_sig {_fmt(late, ' s')} "
+                f"after contact; τ/τ0 reached 10 after {_fmt(stop['delay_10'], ' s')}, "
+                f"100 after {_fmt(stop['delay_100'], ' s')}; resumed {_fmt(stop['resume_delay'], ' s')} after release"
+            )
             extra.append(f"static-sphere clearance {_fmt(r['big_sphere_clearance_m'], ' m')}")
         if "placement_errors_m" in r:
             errs = ", ".join(_fmt(e, " mm", 1e3) for e in r["placement_errors_m"])
             extra.append(f"placement errors {errs}")
-            extra.append(f"clearance to perceived spheres {_fmt(r['perceived_clearance_m'], ' m')}")
         for body, c in r["contact"].items():
             extra.append(
                 f"{body}: peak {c['peak_N']:.0f} N (limit {c['transient_limit_N']:.0f}), "
@@ -70,7 +75,8 @@ def main() -> None:
         extra.append(f"min joint-limit margin {min(r['min_joint_limit_margin_rad']):.2f} rad")
         checks = ", ".join(f"{k} {'✓' if v else '✗'}" for k, v in r["passed"].items())
         print(
-            f"| {title} | {_fmt(r['min_true_clearance_m'], ' m')} | {_fmt(r['final_goal_error_m'], ' mm', 1e3)} | "
+            f"| {title} | {_fmt(r['min_true_clearance_m'], ' m')} | {_fmt(r['perceived_clearance_m'], ' m')} | "
+            f"{_fmt(r['final_goal_error_m'], ' mm', 1e3)} | "
             f"{'; '.join(extra)} | {checks} | {r['real_time_factor']:.1f}× |",
             flush=True,
         )

@@ -1,4 +1,4 @@
-"""Closed-loop fixtures: the feasibility study's reaching task (spec feasibility.md Sec. 1)."""
+"""Closed-loop fixtures: the feasibility study's reaching task (docs/algorithm.md §8.1)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The whole scheme in closed loop with the MuJoCo plant (spec feasibility.md Sec. 2.1, 2.4, 3)."""
+"""The whole scheme in closed loop with the MuJoCo plant (docs/decisions.md, docs/algorithm.md §8)."""
 
 from __future__ import annotations
 

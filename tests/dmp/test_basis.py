@@ -1,4 +1,4 @@
-"""Kernel centres/widths (spec §4.1), forcing term (eq. 17), LWR and ridge regression."""
+"""Kernel centres/widths (docs/algorithm.md §3.1), forcing term (eq. 17), LWR and ridge regression."""
 
 from __future__ import annotations
 

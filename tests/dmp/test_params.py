@@ -1,4 +1,4 @@
-"""DMPParams: Table I defaults, spec §11 defaults, and validation."""
+"""DMPParams: Table I defaults, docs/algorithm.md §3.3 defaults, and validation."""
 
 from __future__ import annotations
 
@@ -14,8 +14,8 @@ def test_table_one_defaults() -> None:
     p = DMPParams()
     assert (p.alpha_z, p.beta_z, p.n_kernels, p.c_sig, p.a_sig) == (30.0, 7.5, 80, 0.07, 100.0)
     assert p.alpha_x == pytest.approx(math.log(100.0), rel=1e-15)
-    assert p.c_e_value == 7.5  # spec §11: c_e = β_z
-    assert p.k_v_value(10.0) == 10.0  # spec §11: k_v = τ0
+    assert p.c_e_value == 7.5  # docs/algorithm.md §3.3: c_e = β_z
+    assert p.k_v_value(10.0) == 10.0  # docs/algorithm.md §3.3: k_v = τ0
     assert p.scaling == "rot-wb" and p.obstacle_q == "literal" and p.regression == "ridge"
     assert p.sigmoid_normalized  # τ = τ0 at zero error: a demonstration is reproduced at its own speed
 

@@ -1,4 +1,4 @@
-"""Phase (eq. 3) and sigmoid time scaling (eq. 4) against spec §4.5."""
+"""Phase (eq. 3) and sigmoid time scaling (eq. 4) against docs/algorithm.md §3.2."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Spatial scaling (spec §4.3): R n_d = n for random, parallel and anti-parallel pairs; degenerate cases."""
+"""Spatial scaling (algorithm.md §3.4): R n_d = n for random, parallel and anti-parallel pairs; degenerate cases."""
 
 from __future__ import annotations
 

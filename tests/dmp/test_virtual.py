@@ -129,7 +129,7 @@ def test_reference_derivatives_match_finite_differences(demo: Demonstration, mod
         for n in names:
             rows[n].append(getattr(ref, n))
         t = k * dt
-        # A constant obstacle push (ÿ and ω̇_d neglect v̇_obs by design, spec §4.2) and a smooth tracking
+        # A constant obstacle push (ÿ and ω̇_d neglect v̇_obs by design, docs/algorithm.md §3.3) and a smooth tracking
         # error (τ and τ̇ vary) exercise every coupling term.
         v = np.array([0.02, -0.03, 0.015, 0.05, 0.1, -0.04])
         e_p = 0.03 * np.array([np.sin(0.7 * t), np.sin(0.5 * t), 1 - np.cos(0.3 * t)])
@@ -260,7 +260,7 @@ def test_obstacle_velocity_gain() -> None:
 
 
 def test_exact_orientation_obstacle_term() -> None:
-    """exact: the obstacle adds k_v v_obs,Q/τ to ω_d; literal adds J_r(e_Q) k_v v_obs,Q/τ (spec §4.4)."""
+    """exact: the obstacle adds k_v v_obs,Q/τ to ω_d; literal adds J_r(e_Q) k_v v_obs,Q/τ (docs/algorithm.md §3.5)."""
     demo = make_demo(duration=2.0, dt=2e-3)
     vq = np.array([0.0, 0.0, 0.0, 0.1, -0.05, 0.08])
     for mode in ("exact", "literal"):

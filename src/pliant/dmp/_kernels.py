@@ -3,8 +3,8 @@
 Private module. The maths is the one of :mod:`pliant.dmp.position` and :mod:`pliant.dmp.orientation`
 (tests compare them); the layout below is shared with :mod:`pliant.dmp.virtual`.
 
-Per tick (spec §1, §4.5): τ and τ̇ from the current ``e_p``; semi-implicit Euler of (z, e, z_Q, e_Q) with
-the forcing cached at the current phase; exact phase update ``x ← x exp(−α_x dt/τ)``; optional new goal
+Per tick (docs/algorithm.md §3.2, §3.8): τ and τ̇ from the current ``e_p``; semi-implicit Euler of (z, e, z_Q, e_Q)
+with the forcing cached at the current phase; exact phase update ``x ← x exp(−α_x dt/τ)``; optional new goal
 (eq. 15, S recomputed); then the reference (y, ẏ, ÿ, Q_d, ω_d, ω̇_d) evaluated at the new state with the
 same τ, τ̇, ``e_p`` and ``v_obs``.
 """

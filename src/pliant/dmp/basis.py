@@ -7,7 +7,6 @@ functions are used for learning and as the reference implementation in tests.
 from __future__ import annotations
 
 import numpy as np
-from scipy.interpolate import CubicSpline
 
 from pliant._types import FloatArray
 from pliant.errors import ConfigError
@@ -91,5 +90,7 @@ def densify_target(t: FloatArray, f_target: FloatArray, n_kernels: int) -> tuple
     n = SAMPLES_PER_KERNEL * n_kernels
     if len(t) >= n:
         return t, f_target
+    from scipy.interpolate import CubicSpline  # lazy: keeps scipy out of the start-up
+
     tt = np.linspace(float(t[0]), float(t[-1]), n)
     return tt, CubicSpline(t, f_target, axis=0)(tt)

@@ -1,4 +1,4 @@
-"""Demonstrations: validated pose trajectories, CSV/NPZ I/O and smoothed differentiation (spec §4.2, §4.4)."""
+"""Demonstrations: validated pose trajectories, CSV/NPZ I/O and smoothed differentiation (docs/algorithm.md §3.7)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,6 @@ from pathlib import Path
 
 import numpy as np
 from numpy.typing import ArrayLike
-from scipy.signal import savgol_filter
 
 from pliant._types import FloatArray
 from pliant.dmp import csv_columns
@@ -209,6 +208,8 @@ def differentiate(values: ArrayLike, t: ArrayLike, order: int = 1, smooth_s: flo
         win = min(win, k if k % 2 else k - 1)
         poly = min(4, win - 1)
         if order <= poly:
+            from scipy.signal import savgol_filter  # lazy: scipy.signal costs ~0.7 s of start-up
+
             return savgol_filter(v, win, poly, deriv=order, delta=mean_dt, axis=0, mode="interp")
     out = v
     for _ in range(order):

@@ -1,4 +1,4 @@
-"""Orientation DMP in the form of ref. [23] (paper eq. 2; spec §4.4).
+"""Orientation DMP in the form of ref. [23] (paper eq. 2; docs/algorithm.md §3.5).
 
     τ ż_Q = −α_z (β_z e_Q + z_Q) + S_Q F_Q(x),     τ ė_Q = z_Q − k_v v_obs,Q   (or ``− k_v J_r⁻¹ v_obs,Q``)
     e_Q = 2 log(Q_g ⊗ Q̄),   Q_d = exp(−½ e_Q) ⊗ Q_g,   ω_d = −J_r(e_Q) ė_Q,   ω̇_d = −J_r ë_Q − J̇_r ė_Q
@@ -55,7 +55,7 @@ def _error_rates_nb(e: FloatArray, omega: FloatArray, domega: FloatArray) -> tup
 def orientation_target(
     e: FloatArray, de: FloatArray, dde: FloatArray, tau_d: float, alpha_z: float, beta_z: float
 ) -> FloatArray:
-    """LWR target ``F_Q,d = τ_d² ë + α_z (β_z e + τ_d ė)`` (spec §4.4); (K, 3)."""
+    """LWR target ``F_Q,d = τ_d² ë + α_z (β_z e + τ_d ė)`` (docs/algorithm.md §3.5); (K, 3)."""
     return tau_d**2 * dde + alpha_z * (beta_z * e + tau_d * de)
 
 
@@ -71,7 +71,7 @@ def orientation_derivatives(
     k_v: float,
     exact: bool = False,
 ) -> tuple[FloatArray, FloatArray]:
-    """``(ż_Q, ė_Q)`` of eq. 2; ``exact`` maps the obstacle term through ``J_r(e_Q)⁻¹`` (spec §4.4)."""
+    """``(ż_Q, ė_Q)`` of eq. 2; ``exact`` maps the obstacle term through ``J_r(e_Q)⁻¹`` (docs/algorithm.md §3.5)."""
     dz = (-alpha_z * (beta_z * e_q + z_q) + scale @ f_q) / tau
     v = jr_inv_nb(np.ascontiguousarray(e_q)) @ v_obs_q if exact else v_obs_q
     de = (z_q - k_v * v) / tau

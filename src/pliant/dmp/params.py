@@ -1,4 +1,4 @@
-"""DMP parameters: the paper's Table I defaults in one frozen dataclass (spec §4, §7, §11)."""
+"""DMP parameters: the paper's Table I defaults in one frozen dataclass (docs/algorithm.md §3)."""
 
 from __future__ import annotations
 
@@ -25,17 +25,17 @@ class DMPParams:
         alpha_z: Transformation-system gain α_z [-] (Table I: 30).
         beta_z: Transformation-system gain β_z [-] (Table I: 7.5, critically damped with α_z/4).
         n_kernels: Number N of Gaussian kernels per dimension (paper: 80).
-        alpha_x: Canonical-system decay α_x [-]; ln 100 puts the phase at 0.01 at t = τ0 (spec §4.1).
+        alpha_x: Canonical-system decay α_x [-]; ln 100 puts the phase at 0.01 at t = τ0 (docs/algorithm.md §3.1).
         sigma_h: Kernel width factor σ_h [-]; ``h_i = 1/(σ_h (c_{i+1} − c_i))²``.
         c_sig: Sigmoid centre c_sig [m] (eq. 4; Table I: 0.07).
         a_sig: Sigmoid slope a_sig [1/m] (eq. 4; Table I: 100).
         sigmoid_normalized: Divide τ by ``1 + exp(−a_sig c_sig)`` so that τ = τ0 exactly at zero error (default),
             and a DMP learned from a T-second demonstration runs in T seconds; off = paper-literal eq. 4,
             0.09 % slower (0.5 mm and 0.04° of reproduction error on an 8 s, 0.87 m, 70° demonstration).
-        c_e: Gain of the ``e_p`` coupling in eq. 1, ``−c_e e_p`` [-]. ``None`` means β_z (spec §11: exact
+        c_e: Gain of the ``e_p`` coupling in eq. 1, ``−c_e e_p`` [-]. ``None`` means β_z (docs/algorithm.md §3.3: exact
             static compensation); the paper prints 1.
-        k_v: Gain of the obstacle velocity in ``τ ẏ = z + k_v v_obs`` [s]. ``None`` means τ0 (spec §11); the
-            paper prints 1 (then ``v_obs`` acts divided by τ).
+        k_v: Gain of the obstacle velocity in ``τ ẏ = z + k_v v_obs`` [s]. ``None`` means τ0 (docs/algorithm.md
+            §3.3); the paper prints 1 (then ``v_obs`` acts divided by τ).
         obstacle_q: ``"literal"`` ``τ ė_Q = z_Q − k_v v_obs,Q`` (eq. 2) or ``"exact"`` ``z_Q − k_v J_r⁻¹ v_obs,Q``.
         scaling: Spatial scaling S: ``"none"``, ``"diag"`` (classic), ``"rot-wb"`` (default) or ``"rot-min"``.
         n_wb: Workbench normal for ``rot-wb`` (unit after normalisation).

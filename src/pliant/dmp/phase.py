@@ -1,4 +1,4 @@
-"""Canonical phase (paper eq. 3) and the sigmoid time scaling (paper eq. 4, spec §4.5).
+"""Canonical phase (paper eq. 3) and the sigmoid time scaling (paper eq. 4, docs/algorithm.md §3.2).
 
 All functions are numba kernels on floats: they are called per tick from the DMP kernel and are cheap
 from Python too.
@@ -11,7 +11,7 @@ import math
 import numpy as np
 from numba import njit
 
-#: Exponent clamp of the sigmoid: ``exp(50) ≈ 5e21`` keeps τ finite for any error (spec §4.5).
+#: Exponent clamp of the sigmoid: ``exp(50) ≈ 5e21`` keeps τ finite for any error (docs/algorithm.md §3.2).
 SIGMOID_EXP_CLAMP = 50.0
 
 
@@ -48,7 +48,7 @@ def time_scale(err_norm: float, tau0: float, a_sig: float, c_sig: float, normali
 def time_scale_rate(
     e_p: np.ndarray, de_p: np.ndarray, tau0: float, a_sig: float, c_sig: float, normalized: bool
 ) -> float:
-    """``τ̇ = τ0 a_sig exp(·) (e_pᵀ ė_p)/‖e_p‖`` [s/s], zero where the exponent clamp is active (spec §4.5)."""
+    """``τ̇ = τ0 a_sig exp(·) (e_pᵀ ė_p)/‖e_p‖`` [s/s], zero where the exponent clamp is active (algorithm.md §3.2)."""
     n = math.sqrt(e_p[0] * e_p[0] + e_p[1] * e_p[1] + e_p[2] * e_p[2])
     arg = a_sig * (n - c_sig)
     if arg >= SIGMOID_EXP_CLAMP:

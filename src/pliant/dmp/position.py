@@ -1,11 +1,11 @@
-"""Position DMP: training target and the transformation system (paper eqs. 1, 15, 16; spec §4.2, §4.6).
+"""Position DMP: training target and the transformation system (paper eqs. 1, 15, 16; docs/algorithm.md §3.3, §3.6).
 
 State convention used throughout :mod:`pliant.dmp`: ``e = g − y`` (the moving-goal coordinates of
 eq. 15) and the eq.-1 velocity ``z``. With a fixed goal this is exactly eq. 1:
 
     τ ż = α_z (β_z e − z − c_e e_p) + S F_P(x),      τ ė = −(z + k_v v_obs,P),      y = g − e
 
-and with a moving goal ``g(t)`` it is eq. 15 with ``z_15 = −z`` and ``F_15 = −F_P`` (spec §4.6), so
+and with a moving goal ``g(t)`` it is eq. 15 with ``z_15 = −z`` and ``F_15 = −F_P`` (docs/algorithm.md §3.6), so
 ``ẏ = ġ − ė`` and ``ÿ = g̈ − ë``. The paper prints ``c_e = 1`` and ``k_v = 1``; see :class:`DMPParams`.
 
 These numpy functions are the readable reference; the per-tick code is the numba kernel in
@@ -20,7 +20,7 @@ from pliant._types import FloatArray
 def position_target(
     y: FloatArray, dy: FloatArray, ddy: FloatArray, tau_d: float, alpha_z: float, beta_z: float
 ) -> FloatArray:
-    """LWR target ``F_d = τ_d² ÿ − α_z (β_z (g_d − y) − τ_d ẏ)`` with ``g_d = y[-1]`` (spec §4.2); (K, 3)."""
+    """LWR target ``F_d = τ_d² ÿ − α_z (β_z (g_d − y) − τ_d ẏ)`` with ``g_d = y[-1]`` (algorithm.md §3.3); (K, 3)."""
     g_d = y[-1]
     return tau_d**2 * ddy - alpha_z * (beta_z * (g_d - y) - tau_d * dy)
 

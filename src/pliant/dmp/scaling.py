@@ -1,4 +1,4 @@
-"""Spatial scaling ``S`` of the forcing term (paper eq. 1, ref. [22]; spec §4.3).
+"""Spatial scaling ``S`` of the forcing term (paper eq. 1, ref. [22]; docs/algorithm.md §3.4).
 
 Kinds: ``none`` (S = I), ``diag`` (classic Ijspeert ``diag(g − y0) diag(g_d − y0_d)⁻¹``), and
 ``S = s_g R_g`` with ``R_g n_d = n`` where ``R_g`` is either the minimal rotation (``rot-min``) or the

@@ -1,4 +1,4 @@
-"""Synthetic demonstrations with analytic derivatives (spec §8 item 16).
+"""Synthetic demonstrations with analytic derivatives (docs/algorithm.md §3.7).
 
 Position: minimum-jerk from ``p0`` to ``g`` plus a lateral bump ``b · 64 u³ (1 − u)³`` (a via point at
 ``u = ½`` displaced by ``b``). Orientation: slerp along a minimum-jerk profile, ``Q = Q0 ⊗ exp(s(u) r)``

@@ -2,10 +2,10 @@
 
 One phase ``x`` and one time scaling ``τ`` are shared by the position DMP (eq. 1 with the ``e_p``
 coupling, or eq. 15 when a moving goal is given per step) and the orientation DMP (eq. 2, form of
-ref. [23]). Defaults follow spec §11: ``c_e = β_z`` and ``k_v = τ0``; the paper-literal values are
+ref. [23]). Defaults follow docs/algorithm.md §3.3: ``c_e = β_z`` and ``k_v = τ0``; the paper-literal values are
 available through :meth:`DMPParams.paper_literal`.
 
-Per-tick contract (spec §1): the controller computes its torque from :attr:`VirtualDMP.reference`,
+Per-tick contract (docs/algorithm.md §1.5): the controller computes its torque from :attr:`VirtualDMP.reference`,
 then calls :meth:`VirtualDMP.step` with the current ``e_p``, ``ė_p`` and ``v_obs``; the returned
 reference is the one for the next tick.
 """

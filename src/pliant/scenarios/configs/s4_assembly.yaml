@@ -5,7 +5,7 @@
 # the ISO/TS 15066 hand model, so the robot touches the worker compliantly and the force is measured.
 name: s4_assembly
 description: Two boards placed on a chassis on a moving conveyor, beside a human worker covered by spheres.
-duration: 24.0
+duration: 27.0
 start_q: [-0.8, 0.6, 0.0, -1.4, 0.0, 1.0, 0.0]
 task:
   - demo: s4_to_stack.npz
