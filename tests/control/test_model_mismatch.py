@@ -1,8 +1,10 @@
 """The plant is not the controller's model: Coulomb joint friction, wrong link masses, an unmodelled payload.
 
-Requirement: the flange is within 1 cm of the goal at t = 2 T, T the demonstration's duration (10 s), counted
-from the start of the motion. The controller knows none of the mismatch (its Pinocchio model is the nominal
-iiwa14); the only compensation of a constant load is the DMP's ``-c_e e_p`` coupling (paper eq. 1, c_e = beta_z).
+Requirement: the flange is within 1 cm of the goal by t = 2 T, T the demonstration's duration (10 s), counted
+from the start of the motion, and settled there: the error is the largest over the last ``SETTLE_WINDOW`` before
+2 T, never one tick (2 Nm of friction makes the flange hunt around the goal). The controller knows none of
+the mismatch (its Pinocchio model is the nominal iiwa14); the only compensation of a constant load is the DMP's
+``-c_e e_p`` coupling (paper eq. 1, c_e = beta_z).
 """
 
 from __future__ import annotations
@@ -23,11 +25,12 @@ from pliant.sim.scene import PlantOptions, SceneBuilder
 pytestmark = pytest.mark.slow
 GOAL_TOLERANCE = 0.01  # [m]
 DEADLINE_FACTOR = 2.0  # goal deadline in nominal durations T [-]
+SETTLE_WINDOW = 0.5  # the goal error is the maximum over [2 T - SETTLE_WINDOW, 2 T] [s]
 C_SIG = DMPParams().c_sig  # [m]
 
 
 class Run(NamedTuple):
-    goal_error: float  # ||p - g|| at t = 2 T [m]
+    goal_error: float  # max ||p - g|| over [2 T - SETTLE_WINDOW, 2 T] [m]
     e_p: np.ndarray  # tracking error p - y per tick [m], shape (n, 3)
     slow: np.ndarray  # tau / tau0 per tick [-]
 
@@ -45,15 +48,16 @@ def _run(robot, demo, workbench, options: PlantOptions, mass_scale: float = 1.0)
     plant.reset(Q_START)
     ctrl.reset(plant.read())
     n = round(DEADLINE_FACTOR * demo.duration / dt)
-    e_p, slow = np.empty((n, 3)), np.empty(n)
+    e_p, slow, p = np.empty((n, 3)), np.empty(n), np.empty((n + 1, 3))
     for k in range(n):
         out = ctrl.step(plant.read(), workbench)
         plant.send(out.tau_cmd)
-        e_p[k], slow[k] = out.e_p, out.reference.time_scale / ctrl.dmp.tau0
+        e_p[k], slow[k], p[k] = out.e_p, out.reference.time_scale / ctrl.dmp.tau0, out.p
     final = plant.read()
     assert final.t == pytest.approx(DEADLINE_FACTOR * demo.duration)
-    p_end = robot.update(final.q, final.dq).p
-    return Run(float(np.linalg.norm(p_end - demo.position[-1])), e_p, slow)
+    p[n] = robot.update(final.q, final.dq).p
+    window = p[n - round(SETTLE_WINDOW / dt) :]
+    return Run(float(np.linalg.norm(window - demo.position[-1], axis=1).max()), e_p, slow)
 
 
 @pytest.mark.parametrize("friction", [0.5, 2.0])

@@ -143,6 +143,41 @@ def test_csv_bad_headers_list_the_accepted_names(tmp_path: Path, header: str, co
         Demonstration.from_csv(_write(tmp_path / "b.csv", header, rows), columns=columns)
 
 
+def test_csv_units_in_the_header_are_converted_to_si(tmp_path: Path) -> None:
+    rows = _columns("t x y z qw qx qy qz")
+    rows[:, :4] *= 1e3  # t [ms], x [mm], ...
+    back = Demonstration.from_csv(_write(tmp_path / "u.csv", "t [ms],x [mm],y [mm],z [mm],qw,qx,qy,qz", rows))
+    assert np.allclose(back.t, _ROWS_DEMO.t, atol=1e-12) and np.allclose(back.position, _ROWS_DEMO.position)
+
+
+@pytest.mark.parametrize(
+    ("header", "match"),
+    [
+        ("t [min],x,y,z,qw,qx,qy,qz", "unit 'min' for time; expected one of s"),
+        ("t,x [in],y,z,qw,qx,qy,qz", "unit 'in' for position"),
+        ("t,x,y,z,qw [m],qx,qy,qz", "unit 'm' for quaternion"),
+    ],
+)
+def test_csv_unknown_units_are_errors(tmp_path: Path, header: str, match: str) -> None:
+    with pytest.raises(DemonstrationError, match=match):
+        Demonstration.from_csv(_write(tmp_path / "u.csv", header, _columns("t x y z qw qx qy qz")))
+
+
+def test_csv_spreadsheet_exports_and_empty_files(tmp_path: Path) -> None:
+    rows = _columns("t x y z qw qx qy qz")
+    quoted = _write(tmp_path / "q.csv", '"t","x","y","z","qw","qx","qy","qz"', rows)
+    assert np.array_equal(Demonstration.from_csv(quoted).t, _ROWS_DEMO.t)
+    bom = tmp_path / "bom.csv"
+    bom.write_text("\ufeff" + quoted.read_text().replace('"', ""), encoding="utf-8")  # Excel's "CSV UTF-8"
+    assert np.array_equal(Demonstration.from_csv(bom).t, _ROWS_DEMO.t)
+    (tmp_path / "empty.csv").write_text("")
+    with pytest.raises(DemonstrationError, match="empty file"):
+        Demonstration.from_csv(tmp_path / "empty.csv")
+    (tmp_path / "header_only.csv").write_text("t,x,y,z,qw,qx,qy,qz\n")
+    with pytest.raises(DemonstrationError, match="no data rows"):
+        Demonstration.from_csv(tmp_path / "header_only.csv")
+
+
 def test_smoothed_differentiation_accuracy() -> None:
     t = np.linspace(0, 2, 2001)
     y = np.column_stack((np.sin(t), t**3))

@@ -1,9 +1,12 @@
 """Column names of a demonstration CSV: the common spellings, an explicit mapping, and the error that lists them.
 
-A header name matches after normalisation: lower case, a trailing unit in brackets dropped (``x [m]``, ``t(s)``),
+A header name matches after normalisation: lower case, a trailing unit in brackets set aside (``x [m]``, ``t(s)``),
 and the separators ``_ . - /`` and spaces removed, so ``pos_x``, ``Pos.X`` and ``position x [m]`` all read as
 position x. The quaternion is read by component name, so its columns may come in any order (``qw,qx,qy,qz`` or
 ``qx,qy,qz,qw``).
+
+A unit in brackets is honoured, not dropped: :func:`column_scale` converts the common non-SI ones (``ms``, ``mm``,
+``deg/s`` ...) to SI and rejects any other, so ``t [ms]`` cannot load as a demonstration 1000x too slow.
 """
 
 from __future__ import annotations
@@ -53,6 +56,46 @@ ALIASES: dict[str, tuple[str, ...]] = _aliases()
 
 _UNIT = re.compile(r"\s*[\[(][^\])]*[\])]\s*$")
 _SEPARATORS = re.compile(r"[\s_.\-/]+")
+
+
+#: Unit (lower case, spaces removed) -> factor to SI, per kind of column.
+_UNIT_SCALES: dict[str, dict[str, float]] = {
+    "time": {"s": 1.0, "sec": 1.0, "ms": 1e-3, "us": 1e-6, "µs": 1e-6, "ns": 1e-9},
+    "position": {"m": 1.0, "mm": 1e-3, "cm": 1e-2},
+    "quaternion": {"": 1.0, "-": 1.0, "1": 1.0},
+    "velocity": {"m/s": 1.0, "mm/s": 1e-3},
+    "acceleration": {"m/s^2": 1.0, "m/s2": 1.0, "m/s²": 1.0, "mm/s^2": 1e-3, "mm/s2": 1e-3},
+    "angular_velocity": {"rad/s": 1.0, "deg/s": 0.017453292519943295},
+    "angular_acceleration": {"rad/s^2": 1.0, "rad/s2": 1.0, "rad/s²": 1.0, "deg/s^2": 0.017453292519943295},
+}
+
+
+def _kind(key: str) -> str:
+    if key == TIME:
+        return "time"
+    if key in POSITION:
+        return "position"
+    if key in QUATERNION:
+        return "quaternion"
+    return next(group for group, keys in OPTIONAL.items() if key in keys)
+
+
+def column_scale(where: str, key: str, name: str) -> float:
+    """Factor that converts the column ``name`` (a header cell, with an optional ``[unit]``) of ``key`` to SI.
+
+    Raises:
+        DemonstrationError: for a unit this kind of column cannot have (e.g. ``t [min]``, ``x [in]``, ``qw [m]``).
+    """
+    m = _UNIT.search(name.strip())
+    unit = "" if m is None else m.group(0).strip()[1:-1].strip().lower().replace(" ", "")
+    kind = _kind(key)
+    scales = _UNIT_SCALES[kind]
+    if unit == "" and kind != "quaternion":
+        return 1.0
+    if unit not in scales:
+        allowed = ", ".join(u for u in scales if u) or "none"
+        raise DemonstrationError(f"{where}: column {name!r}: unit {unit!r} for {kind}; expected one of {allowed}")
+    return scales[unit]
 
 
 def normalize(name: str) -> str:

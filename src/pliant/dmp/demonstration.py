@@ -153,18 +153,29 @@ class Demonstration:
         """
         p = Path(path)
         try:
-            first = p.read_text().splitlines()[0]
-        except (OSError, IndexError, UnicodeDecodeError) as exc:
+            lines = p.read_text(encoding="utf-8-sig").splitlines()  # utf-8-sig: a spreadsheet's byte-order mark
+        except (OSError, UnicodeDecodeError) as exc:
             raise DemonstrationError(f"{path}: cannot read as CSV ({exc})") from exc
-        cells = [c.strip() for c in first.lstrip("#").split(",")]
+        lines = [ln for ln in lines if ln.strip()]
+        if not lines:
+            raise DemonstrationError(f"{path}: empty file; expected a header and rows of t, position, quaternion")
+        cells = [c.strip().strip('"').strip("'").strip() for c in lines[0].lstrip("#").split(",")]
         header: list[str] | None = None if all(_is_number(c) for c in cells) else cells
+        if header is not None and len(lines) < 2:
+            raise DemonstrationError(f"{path}: a header but no data rows")
         try:
-            data = np.loadtxt(p, delimiter=",", skiprows=0 if header is None else 1, ndmin=2)
+            data = np.loadtxt(lines[0 if header is None else 1 :], delimiter=",", ndmin=2)
         except (OSError, ValueError) as exc:
             raise DemonstrationError(f"{path}: cannot read as CSV ({exc})") from exc
         if header is not None and data.shape[1] != len(header):
             raise DemonstrationError(f"{path}: header has {len(header)} columns but rows have {data.shape[1]}")
         idx = csv_columns.resolve_columns(str(path), header, data.shape[1], columns)
+
+        if header is not None:  # honour the units in the header: t [ms], x [mm] ... become SI
+            for key, col in idx.items():
+                scale = csv_columns.column_scale(str(path), key, header[col])
+                if scale != 1.0:
+                    data[:, col] *= scale
 
         def pick(names: tuple[str, ...]) -> FloatArray:
             return data[:, [idx[c] for c in names]]
