@@ -50,6 +50,8 @@ def violations(module: str, names: set[str]) -> list[str]:
     for name in sorted(names):
         if layer == "analysis" and _is(name, "pliant.control"):
             out.append(f"{module} imports {name}: analysis/ reads logs and never imports control/")
+        if layer == "export" and _is(name, "pliant.control"):
+            out.append(f"{module} imports {name}: export/ reads logs and never imports control/")
         if layer != "sim" and _is(name, "mujoco"):
             out.append(f"{module} imports {name}: only sim/ imports MuJoCo")
         if layer != "robot" and _is(name, "pinocchio"):
@@ -84,6 +86,8 @@ def test_src_keeps_the_import_rules():
         ("pliant.analysis.metrics", "from pliant.control.controller import Controller", "never imports control"),
         ("pliant.analysis.figures", "def f():\n    from pliant import control", "never imports control"),
         ("pliant.analysis.figures", "from ..control import safety", "never imports control"),
+        ("pliant.export.frames", "from pliant.control.controller import Controller", "never imports control"),
+        ("pliant.export.rerun_log", "import mujoco", "only sim/ imports MuJoCo"),
         ("pliant.scenarios.runner", "import mujoco", "only sim/ imports MuJoCo"),
         ("pliant.cli", "from mujoco import MjData", "only sim/ imports MuJoCo"),
         ("pliant.control.impedance", "import pinocchio as pin", "only robot/ calls Pinocchio"),

@@ -1,21 +1,130 @@
-"""Command line: ``pliant info | list | run | figures | bench | campaign``."""
+"""Command line: ``pliant info | list | validate | run | view | figures | export | bench | campaign``.
+
+A scenario is a shipped name (``pliant list``) or the path of a YAML scenario file (docs/scenarios.md):
+a name has no ``.yaml``/``.yml`` suffix and no path separator.
+
+Exit codes: 0 = the checks passed (or the command did its job), 1 = a check failed, 2 = bad input or
+usage (one line on stderr that names the problem), 3 = an internal error. ``--debug`` also prints the
+traceback.
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 import sys
-from collections.abc import Sequence
+import traceback
+from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import numpy as np
+from pliant.errors import ConfigError, PliantError
 
-from pliant.errors import PliantError
+if TYPE_CHECKING:
+    from pliant.sim.log import RunLog
+
+#: The exit codes of the contract.
+EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT, EXIT_INTERNAL = 0, 1, 2, 3
+SCENARIO_HELP = "a shipped scenario name (see `pliant list`) or a path to a .yaml scenario file"
 
 
+# -- shared helpers ---------------------------------------------------------------------------------
+def load_log(path: str | Path) -> RunLog:
+    """The run log at ``path`` (a run folder with ``log.h5``, or the log file itself).
+
+    Raises:
+        ConfigError: no such file, not an HDF5 file, or an HDF5 file that is not a pliant run log.
+    """
+    from pliant.sim.log import RunLog
+
+    given = Path(path)
+    file = given / "log.h5" if given.is_dir() else given
+    if not file.is_file():
+        raise ConfigError(f"log file not found: expected an HDF5 file at {file}")
+    import h5py
+
+    try:
+        hdf5 = h5py.is_hdf5(file)
+    except OSError as exc:
+        raise ConfigError(f"{file}: cannot read the log file ({exc})") from None
+    if not hdf5:
+        raise ConfigError(f"{file}: not an HDF5 file (expected the log.h5 a run writes)")
+    try:
+        return RunLog.load(file)
+    except (OSError, KeyError, ValueError, TypeError) as exc:
+        raise ConfigError(f"{file}: not a pliant run log ({type(exc).__name__}: {exc})") from None
+
+
+def check_out_file(path: str | Path) -> Path:
+    """Check before a long command that ``path`` can be written (its folder is created). Raises ConfigError."""
+    from pliant.scenarios.registry import check_out_dir
+
+    out = Path(path)
+    if out.is_dir():
+        raise ConfigError(f"output file {out}: expected a file name, found a folder")
+    check_out_dir(out.parent)
+    return out
+
+
+def _count(minimum: int) -> Callable[[str], int]:
+    """An argparse type: an integer >= ``minimum``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {value}")
+        return value
+
+    return parse
+
+
+def _flatten(key: str, value: Any) -> list[tuple[str, str]]:
+    """Report rows ``(key, text)``; nested mappings become ``key.sub`` rows."""
+    if isinstance(value, bool) or value is None or isinstance(value, int | str):
+        return [(key, str(value))]
+    if isinstance(value, float):
+        return [(key, f"{value:.4g}")]
+    if isinstance(value, dict):
+        if not value:
+            return [(key, "{}")]
+        return [row for sub, v in value.items() for row in _flatten(f"{key}.{sub}", v)]
+    if isinstance(value, list | tuple) and all(isinstance(v, float | int | None) for v in value):
+        return [(key, "[" + ", ".join("None" if v is None else f"{v:.4g}" for v in value) + "]")]
+    return [(key, json.dumps(value, default=str))]
+
+
+def _print_report(report: dict[str, Any]) -> None:
+    """The report as aligned ``key  value`` rows: contacts and checks summarised, nested entries dotted."""
+    rows: list[tuple[str, str]] = []
+    for key, value in report.items():
+        if key == "contact" and isinstance(value, dict):
+            for body, c in value.items():
+                rows.append(
+                    (
+                        f"contact[{body}]",
+                        f"peak {c['peak_N']:.1f} N (transient limit {c['transient_limit_N']}), "
+                        f"steady {c['steady_N']:.1f} N (quasi-static limit {c['quasi_static_limit_N']})",
+                    )
+                )
+        elif key == "passed" and isinstance(value, dict):
+            rows.append(("checks", ", ".join(f"{k}: {'PASS' if v else 'FAIL'}" for k, v in value.items())))
+        else:
+            rows += _flatten(key, value)
+    if not rows:
+        return
+    width = max(len(k) for k, _ in rows)
+    for key, text in rows:
+        print(f"  {key:{width}s}  {text}")
+
+
+# -- commands ---------------------------------------------------------------------------------------
 def _cmd_info(args: argparse.Namespace) -> int:
     """Load the iiwa14 in Pinocchio and MuJoCo and print its kinematics at a nominal pose."""
+    import numpy as np
+
     from pliant.robot.description import Q_START
     from pliant.robot.model import RobotModel
     from pliant.sim.cell import build_cell
@@ -39,7 +148,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
     for i, spec in enumerate(robot.description.capsules):
         a, b = kin.capsules.A[i], kin.capsules.B[i]
         print(f"  {spec.name} {spec.link:12s} r={spec.radius:.3f} w={spec.weight:g}  A={a}  B={b}")
-    return 0
+    return EXIT_OK
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
@@ -49,69 +158,122 @@ def _cmd_list(args: argparse.Namespace) -> int:
         mod = registry.module(name)
         cfg = registry.load(name)
         print(f"{name:18s} {cfg.duration:5.1f} s  {mod.TITLE}")
-    return 0
+    return EXIT_OK
 
 
-def _print_report(report: dict[str, Any]) -> None:
-    rows = []
-    for key, value in report.items():
-        if isinstance(value, float):
-            rows.append((key, f"{value:.4g}"))
-        elif isinstance(value, bool | int | str) or value is None:
-            rows.append((key, str(value)))
-        elif key == "contact":
-            for body, c in value.items():
-                rows.append(
-                    (
-                        f"contact[{body}]",
-                        f"peak {c['peak_N']:.1f} N (transient limit {c['transient_limit_N']}), "
-                        f"steady {c['steady_N']:.1f} N (quasi-static limit {c['quasi_static_limit_N']})",
-                    )
-                )
-        elif key == "passed":
-            rows.append(("checks", ", ".join(f"{k}: {'PASS' if v else 'FAIL'}" for k, v in value.items())))
-        elif isinstance(value, list) and all(isinstance(v, float | None) for v in value):
-            rows.append((key, "[" + ", ".join("None" if v is None else f"{v:.4g}" for v in value) + "]"))
-    width = max(len(k) for k, _ in rows)
-    for key, text in rows:
-        print(f"  {key:{width}s}  {text}")
+def _cmd_validate(args: argparse.Namespace) -> int:
+    """Validate a scenario (schema, overrides, demonstration files) without simulating it."""
+    from pliant.scenarios import registry
+    from pliant.scenarios.build import demo_path
+
+    config = registry.load(args.scenario, args.set)
+    for i, movement in enumerate(config.task):
+        try:
+            demo_path(movement.demo)
+        except PliantError as exc:
+            raise ConfigError(f"task.{i}.demo: {exc}") from None
+    mod = registry.report_module(config)
+    human = ", a human worker" if config.human is not None else ""
+    print(
+        f"{args.scenario}: valid scenario {config.name!r}: {config.duration:g} s, {len(config.task)} movement(s), "
+        f"{len(config.obstacles)} obstacle(s){human}; checked by the {mod.NAME!r} report"
+    )
+    return EXIT_OK
+
+
+def _default_out(spec: str) -> Path:
+    from pliant.scenarios import registry
+
+    return Path("runs") / (spec if registry.is_name(spec) else Path(spec).stem)
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
     from pliant.scenarios import registry
 
-    out = Path(args.out) if args.out else Path("runs") / args.scenario
+    registry.load(args.scenario, args.set)  # bad input fails here, before the output folder is touched
+    out = registry.check_out_dir(Path(args.out) if args.out else _default_out(args.scenario))
     result = registry.run(
         args.scenario, args.set, out_dir=out, progress=not args.quiet, figures=not args.no_figures, video=args.video
     )
     print(f"{args.scenario}: wrote {len(result.files)} files to {out}/")
     _print_report(result.report)
-    return 0 if all(result.report.get("passed", {}).values()) else 1
+    return EXIT_OK if all(result.report.get("passed", {}).values()) else EXIT_FAILED
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    """Replay a run in MuJoCo's interactive viewer (needs a display)."""
+    import numpy as np
+
+    from pliant.scenarios.build import build
+    from pliant.scenarios.config import validate
+    from pliant.sim.viewer import require_display, view_log
+
+    log = load_log(args.log)
+    require_display()
+    config = validate(log.config)
+    setup = build(config)
+    tracks = {}
+    if config.conveyor is not None:  # the chassis rides the belt: start + velocity t
+        t = log["t"][:, None]
+        tracks["chassis"] = np.asarray(config.conveyor.start) + np.asarray(config.conveyor.velocity) * t
+    missing = view_log(setup.model, log, tracks=tracks, speed=args.speed, loop=not args.once)
+    if missing:
+        print(f"pliant view: note: not drawn (no body in the scene): {missing}", file=sys.stderr)
+    return EXIT_OK
 
 
 def _cmd_figures(args: argparse.Namespace) -> int:
     from pliant.analysis.figures import save_figures
-    from pliant.sim.log import RunLog
+    from pliant.scenarios.registry import check_out_dir
 
     run_dir = Path(args.run)
-    log = RunLog.load(run_dir / "log.h5" if run_dir.is_dir() else run_dir)
-    out = Path(args.out) if args.out else (run_dir if run_dir.is_dir() else run_dir.parent) / "figures"
+    log = load_log(run_dir)
+    out = check_out_dir(Path(args.out) if args.out else (run_dir if run_dir.is_dir() else run_dir.parent) / "figures")
     files = save_figures(log, out)
     print(f"wrote {len(files)} figure files to {out}/")
-    return 0
+    return EXIT_OK
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    """Write a saved run as a rerun recording (--rerun) and/or a ROS 2 MCAP bag (--mcap)."""
+    import math
+
+    from pliant.export._deps import require
+
+    if not args.rerun and not args.mcap:
+        raise ConfigError("expected --rerun OUT.rrd and/or --mcap OUT.mcap (what to write)")
+    if not (math.isfinite(args.rate) and args.rate > 0.0):
+        raise ConfigError(f"--rate: expected a finite export rate > 0 Hz, got {args.rate}")
+    if args.rerun:
+        require("rerun", "rerun-sdk")
+    if args.mcap:
+        require("mcap.writer", "mcap")
+    log = load_log(args.log)
+    outs = [check_out_file(x) if x else None for x in (args.rerun, args.mcap)]
+    from pliant.export import export_mcap, export_rerun
+
+    for out, export in zip(outs, (export_rerun, export_mcap), strict=True):
+        if out is not None:
+            counts = export(log, out, rate=args.rate)
+            print(f"wrote {out} ({len(counts)} streams, {sum(counts.values())} messages/rows at {args.rate:g} Hz)")
+    return EXIT_OK
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
     from pliant.benchmark import main as bench_main
 
     bench_main(ticks=args.ticks, spheres=args.spheres)
-    return 0
+    return EXIT_OK
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:
     """Run one scenario over several perception seeds and print its key numbers per seed."""
+    import numpy as np
+
     from pliant.scenarios import registry
 
+    registry.load(args.scenario, [*args.set, "perception.seed=0"])  # bad input fails before the first run
+    json_out = check_out_file(args.json) if args.json else None
     rows = []
     for seed in range(args.seeds):
         result = registry.run(args.scenario, [*args.set, f"perception.seed={seed}"], figures=False)
@@ -125,52 +287,158 @@ def _cmd_campaign(args: argparse.Namespace) -> int:
         )
     clear = np.array([r[1] for r in rows])
     print(f"min clearance over {len(rows)} seeds: {clear.min():+.4f} m (median {np.median(clear):+.4f})")
-    if args.json:
-        Path(args.json).write_text(
+    if json_out is not None:
+        json_out.write_text(
             json.dumps([dict(zip(("seed", "clearance", "goal", "peak", "ok"), r, strict=True)) for r in rows])
         )
-    return 0 if all(r[4] for r in rows) else 1
+    return EXIT_OK if all(r[4] for r in rows) else EXIT_FAILED
+
+
+# -- the parser: one registration function per subcommand -------------------------------------------
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line usage error (exit 2) instead of the usage block."""
+
+    def error(self, message: str) -> Any:  # argparse's signature returns NoReturn
+        self.exit(EXIT_BAD_INPUT, f"{self.prog}: error: {message} (see `{self.prog} --help`)\n")
+
+
+Subparsers = Any  # argparse's private _SubParsersAction
+
+
+def _add_info(sub: Subparsers) -> argparse.ArgumentParser:
+    p = sub.add_parser("info", help="load the robot in Pinocchio and MuJoCo and print its kinematics")
+    p.add_argument("--q", type=float, nargs=7, default=None, help="joint configuration [rad]")
+    p.set_defaults(func=_cmd_info)
+    return p
+
+
+def _add_list(sub: Subparsers) -> argparse.ArgumentParser:
+    p = sub.add_parser("list", help="list the shipped scenarios (the paper's experiments)")
+    p.set_defaults(func=_cmd_list)
+    return p
+
+
+def _add_validate(sub: Subparsers) -> argparse.ArgumentParser:
+    p = sub.add_parser("validate", help="check a scenario file (or a shipped scenario) without running it")
+    p.add_argument("scenario", help=SCENARIO_HELP)
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key")
+    p.set_defaults(func=_cmd_validate)
+    return p
+
+
+def _add_run(sub: Subparsers) -> argparse.ArgumentParser:
+    p = sub.add_parser("run", help="run a scenario: log, report, figures (and a video)")
+    p.add_argument("scenario", help=SCENARIO_HELP)
+    p.add_argument("--out", help="output folder (default runs/<scenario name or file stem>)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key")
+    p.add_argument("--video", action="store_true", help="also render video.mp4 (MUJOCO_GL=egl)")
+    p.add_argument("--no-figures", action="store_true", help="skip the figures")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_run)
+    return p
+
+
+def _add_view(sub: Subparsers) -> argparse.ArgumentParser:
+    p = sub.add_parser("view", help="replay a run in MuJoCo's interactive viewer (needs a display)")
+    p.add_argument("log", help="run folder (with log.h5) or a log file")
+    p.add_argument("--speed", type=float, default=1.0, help="playback speed [x simulated time]")
+    p.add_argument("--once", action="store_true", help="hold the last frame instead of looping")
+    p.set_defaults(func=_cmd_view)
+    return p
+
+
+def _add_figures(sub: Subparsers) -> argparse.ArgumentParser:
+    p = sub.add_parser("figures", help="regenerate the figures of a run from its log")
+    p.add_argument("run", help="run folder (with log.h5) or a log file")
+    p.add_argument("--out", help="figure folder (default <run>/figures)")
+    p.set_defaults(func=_cmd_figures)
+    return p
+
+
+def _add_export(sub: Subparsers) -> argparse.ArgumentParser:
+    p = sub.add_parser("export", help="write a run as a rerun recording (.rrd) and/or a ROS 2 bag (.mcap)")
+    p.add_argument("log", help="run folder (with log.h5) or a log file")
+    p.add_argument("--rerun", metavar="OUT.rrd", help="rerun recording: robot, obstacles, paths, time series")
+    p.add_argument("--mcap", metavar="OUT.mcap", help="ROS 2 bag: JointState, TF, MarkerArray, PoseStamped")
+    p.add_argument("--rate", type=float, default=50.0, help="rate of the 3D data / messages [Hz] (default 50)")
+    p.set_defaults(func=_cmd_export)
+    return p
+
+
+def _add_bench(sub: Subparsers) -> argparse.ArgumentParser:
+    p = sub.add_parser("bench", help="time the control tick and the closed loop (median, p99)")
+    p.add_argument("--ticks", type=_count(1), default=5000, help="timed ticks per row (>= 1)")
+    p.add_argument("--spheres", type=_count(0), default=20, help="obstacle spheres (>= 0)")
+    p.set_defaults(func=_cmd_bench)
+    return p
+
+
+def _add_campaign(sub: Subparsers) -> argparse.ArgumentParser:
+    p = sub.add_parser("campaign", help="run a scenario over several perception seeds")
+    p.add_argument("scenario", help=SCENARIO_HELP)
+    p.add_argument("--seeds", type=_count(1), default=5, help="number of seeds 0..N-1 (>= 1)")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key")
+    p.add_argument("--json", help="write the per-seed numbers to this file")
+    p.set_defaults(func=_cmd_campaign)
+    return p
+
+
+#: The subcommands, in `pliant --help` order: add a registration function to add one.
+COMMANDS: list[Callable[[Subparsers], argparse.ArgumentParser]] = [
+    _add_info,
+    _add_list,
+    _add_validate,
+    _add_run,
+    _add_view,
+    _add_figures,
+    _add_export,
+    _add_bench,
+    _add_campaign,
+]
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="pliant", description=__doc__)
-    sub = parser.add_subparsers(dest="command", required=True)
-    info = sub.add_parser("info", help="load the robot in Pinocchio and MuJoCo and print its kinematics")
-    info.add_argument("--q", type=float, nargs=7, default=None, help="joint configuration [rad]")
-    info.set_defaults(func=_cmd_info)
-    sub.add_parser("list", help="list the paper scenarios").set_defaults(func=_cmd_list)
-    run = sub.add_parser("run", help="run a scenario: log, report, figures (and a video)")
-    run.add_argument("scenario", help="scenario name (see `pliant list`)")
-    run.add_argument("--out", help="output folder (default runs/<scenario>)")
-    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key")
-    run.add_argument("--video", action="store_true", help="also render video.mp4 (MUJOCO_GL=egl)")
-    run.add_argument("--no-figures", action="store_true", help="skip the figures")
-    run.add_argument("--quiet", action="store_true", help="no progress bar")
-    run.set_defaults(func=_cmd_run)
-    fig = sub.add_parser("figures", help="regenerate the figures of a run from its log")
-    fig.add_argument("run", help="run folder (with log.h5) or a log file")
-    fig.add_argument("--out", help="figure folder (default <run>/figures)")
-    fig.set_defaults(func=_cmd_figures)
-    bench = sub.add_parser("bench", help="time the control tick and the closed loop (median, p99)")
-    bench.add_argument("--ticks", type=int, default=5000)
-    bench.add_argument("--spheres", type=int, default=20)
-    bench.set_defaults(func=_cmd_bench)
-    camp = sub.add_parser("campaign", help="run a scenario over several perception seeds")
-    camp.add_argument("scenario")
-    camp.add_argument("--seeds", type=int, default=5)
-    camp.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
-    camp.add_argument("--json", help="write the per-seed numbers to this file")
-    camp.set_defaults(func=_cmd_campaign)
+    """The ``pliant`` parser: ``--version``, ``--debug`` and one subparser per entry of :data:`COMMANDS`."""
+    from pliant import __version__
+
+    parser = _Parser(prog="pliant", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--version", action="version", version=f"pliant {__version__}")
+    parser.add_argument("--debug", action="store_true", help="print the traceback of an error")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    for register in COMMANDS:
+        p = register(sub)
+        # after the command too (SUPPRESS: an absent flag does not reset the top-level one)
+        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="print the traceback")
     return parser
 
 
+def _one_line(exc: BaseException) -> str:
+    """An error message on one line (a multi-line validation error joins its lines with '; ')."""
+    lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+    if not lines:
+        return type(exc).__name__
+    head, rest = lines[0], lines[1:]
+    return head + (" " + "; ".join(rest) if rest else "")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; returns the exit code (argparse exits with 2 itself on a usage error)."""
     args = build_parser().parse_args(argv)
+    debug = bool(getattr(args, "debug", False))
     try:
         return int(args.func(args))
-    except PliantError as exc:
-        print(f"pliant {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+    except KeyboardInterrupt:
+        return 130
+    except Exception as exc:
+        if isinstance(exc, PliantError | OSError):  # bad input: a config, a path, a file
+            code, text = EXIT_BAD_INPUT, f"error: {_one_line(exc)}"
+        else:
+            code = EXIT_INTERNAL
+            text = f"internal error: {type(exc).__name__}: {_one_line(exc)} (rerun with --debug for the traceback)"
+        if debug:
+            traceback.print_exception(exc)
+        print(f"pliant {args.command}: {text}", file=sys.stderr)
+        return code
 
 
 if __name__ == "__main__":

@@ -148,3 +148,61 @@ def test_save_figures_path_start_from_meta(saved, tmp_path, monkeypatch):
     assert tmp_path / "path.png" in fg.save_figures(saved, tmp_path, formats=("png",))
     fg.save_figures(saved, tmp_path, formats=("png",), path_t_start=1.0)
     assert seen == [3.0, 1.0]
+
+
+def _obstacle_log(names, centres, radii, clearance, detected, influence=0.2) -> RunLog:
+    """A path log with obstacles: centres (T, N, 3) [m], radii (N,), clearance (T, N) [m]."""
+    n = len(names)
+    log = RunLog.allocate(T, {"obstacle_centers": (n, 3), "obstacle_radii": (n,), "obstacle_clearance": (n,)})
+    log.length = T
+    t = np.arange(T) * DT
+    log.channels["t"][:] = t
+    log.channels["p"][:] = np.stack([0.5 + 0.1 * np.cos(t), 0.1 * np.sin(t), 0.4 + 0.01 * t], axis=1)
+    log.channels["obstacle_centers"][:] = centres
+    log.channels["obstacle_radii"][:] = radii
+    log.channels["obstacle_clearance"][:] = clearance
+    log.meta.update(scenario="path_test", obstacle_names=list(names), obstacle_detected=list(detected))
+    log.config = {"avoidance": {"influence": influence, "rho": 0.38}}
+    return log
+
+
+def test_path_figure_draws_a_static_obstacle_as_its_sphere():
+    """S3's static sphere: a constant centre is no path, so it is drawn as its sphere (great circles of radius r)."""
+    centre = np.array([0.4, 0.03, 0.45])
+    log = _obstacle_log(["big_sphere"], np.broadcast_to(centre, (T, 1, 3)), [0.12], np.full((T, 1), 0.09), [True])
+    ax = fg.fig_path(log).axes[0]
+    rings = [ln for ln in ax.lines if ln.get_color() == ax.lines[-1].get_color() and ln.get_label() != "executed"]
+    assert len(rings) == 3
+    for ln in rings:
+        pts = np.array(ln.get_data_3d()).T
+        np.testing.assert_allclose(np.linalg.norm(pts - centre, axis=1), 0.12)
+    assert "big_sphere" in [t.get_text() for t in ax.get_legend().get_texts()]
+
+
+def test_path_figure_draws_every_obstacle_the_robot_had_to_avoid():
+    """An undetected obstacle is drawn when its true clearance fell below the influence distance, not otherwise."""
+    c = np.broadcast_to([0.5, 0.0, 0.5], (T, 2, 3)).copy()
+    clearance = np.stack([np.full(T, 0.15), np.full(T, 0.35)], axis=1)  # influence 0.2: the first one counts
+    log = _obstacle_log(["touched", "far"], c, [0.05, 0.05], clearance, [False, False])
+    assert fg.avoided_obstacles(log) == [0]
+    labels = [t.get_text() for t in fg.fig_path(log).axes[0].get_legend().get_texts()]
+    assert "touched" in labels and "far" not in labels
+
+
+def test_path_legend_groups_the_worker_and_stays_outside_the_axes():
+    """S4: 17 worker spheres and the robot path give at most 6 legend entries, and the legend covers no data."""
+    parts = [f"human/part{i}" for i in range(17)]
+    rng = np.random.default_rng(1)
+    c = np.broadcast_to(np.array([0.7, -0.2, 0.4]) + 0.2 * rng.standard_normal((17, 3)), (T, 17, 3))
+    log = _obstacle_log(parts, c, np.full(17, 0.06), np.full((T, 17), 0.1), [True] * 17)
+    log.static["demo_p"] = log.channels["p"][::10] + 0.02
+    fig = fg.fig_path(log)
+    ax = fig.axes[0]
+    legend = ax.get_legend()
+    texts = [t.get_text() for t in legend.get_texts()]
+    assert len(texts) <= 6 and "human (17 spheres)" in texts
+    fig.canvas.draw()
+    renderer = fig.canvas.get_renderer()
+    box, axes_box = legend.get_window_extent(renderer), ax.get_window_extent(renderer)
+    assert box.x0 >= axes_box.x1 - 1.0, (box, axes_box)  # right of the axes: it never covers the path
+    assert box.x1 <= fig.bbox.x1 + 1.0  # and inside the figure

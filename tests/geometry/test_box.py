@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from pliant.errors import NonFiniteError, ShapeError
-from pliant.geometry.box import capsule_box
+from pliant.geometry.box import capsule_box, segment_box_witness
 from pliant.geometry.quaternion import quat_exp, quat_to_rotmat
 
 N_PAIRS = 1000
@@ -157,3 +157,55 @@ def test_capsule_box_bad_input_raises() -> None:
         capsule_box(**{**ok, "half_extents": [[0.1, 0.1]]})
     with pytest.raises(NonFiniteError):
         capsule_box(**{**ok, "centers": [[np.nan, 0.0, 0.0]]})
+
+
+def _exact(a: np.ndarray, b: np.ndarray, c: np.ndarray, R: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """segment_box_witness on each pair (box frame in, world normal out): (n, 5) of t, sdf, normal."""
+    out = np.zeros((a.shape[0], 5))
+    for k in range(a.shape[0]):
+        loc_a, loc_u = R[k].T @ (a[k] - c[k]), R[k].T @ (b[k] - a[k])
+        t, f, nx, ny, nz = segment_box_witness(*loc_a, *loc_u, *h[k])
+        out[k] = [t, f, *(R[k] @ np.array([nx, ny, nz]))]
+    return out
+
+
+def test_exact_segment_box_witness_matches_golden_section_and_mujoco(pairs) -> None:
+    """The kernel's exact axis minimum equals capsule_box (itself checked against MuJoCo and brute force)."""
+    (a, b, r, c, R, h), out = pairs
+    ex = _exact(a, b, c, R, h)
+    np.testing.assert_allclose(ex[:, 1] - r, out["distance"], rtol=0, atol=1e-14)
+    # the distance of the axis point at its t is the distance itself (the witness attains it)
+    p = a + ex[:, :1] * (b - a)
+    np.testing.assert_allclose(_box_sdf(p[:, None, :], c, R, h)[:, 0], ex[:, 1], atol=1e-14)
+    np.testing.assert_allclose(np.linalg.norm(ex[:, 2:], axis=1), 1.0, atol=1e-12)
+    outside = out["distance"] + r > 1e-9
+    np.testing.assert_allclose(ex[outside, 2:], out["normal"][outside], atol=1e-6)  # smooth: one normal
+    # inside, at a crossing of two faces' depths the normal is either face's (a kink); it still is a face normal
+    inside = ~outside
+    local = np.einsum("nji,nj->ni", R[inside], ex[inside, 2:])
+    np.testing.assert_allclose(np.sort(np.abs(local), axis=1), np.tile([0.0, 0.0, 1.0], (inside.sum(), 1)), atol=1e-12)
+
+
+def test_exact_segment_box_witness_degenerate_cases() -> None:
+    h = (0.1, 0.2, 0.3)
+    # parallel to the top face, 0.05 m above: a flat minimum, normal +z
+    t, f, *n = segment_box_witness(-0.5, 0.0, 0.35, 1.0, 0.0, 0.0, *h)
+    assert f == pytest.approx(0.05, abs=1e-15) and n == pytest.approx([0.0, 0.0, 1.0]) and -0.4 <= t - 0.5 <= 0.4
+    # a point beside a corner
+    t, f, *n = segment_box_witness(0.2, 0.3, 0.4, 0.0, 0.0, 0.0, *h)
+    assert f == pytest.approx(np.sqrt(3 * 0.1**2), abs=1e-15) and t == 0.0
+    np.testing.assert_allclose(n, np.ones(3) / np.sqrt(3), atol=1e-15)
+    # through the centre along z: depth the smallest half extent, normal ±x (the lowest axis on ties)
+    t, f, *n = segment_box_witness(0.0, 0.0, -1.0, 0.0, 0.0, 2.0, *h)
+    assert f == pytest.approx(-0.1, abs=1e-15) and abs(n[0]) == 1.0 and 0.2 / 2 <= t <= 1 - 0.2 / 2
+    # an end inside, the other far out: the deepest point is inside
+    t, f, *n = segment_box_witness(0.0, 0.0, 0.25, 0.0, 0.0, 5.0, *h)
+    assert f == pytest.approx(-0.05, abs=1e-15) and t == 0.0 and n == pytest.approx([0.0, 0.0, 1.0])
+    # past an edge, 0.05 m out in x: near the y-z edge sdf² = 0.05² + (0.8 - 2t)² + (0.4t - 0.1)², vertex t = 3.28/8.32
+    t, f, *n = segment_box_witness(0.15, -1.0, 0.2, 0.0, 2.0, 0.4, *h)
+    t_ref = 3.28 / 8.32
+    assert t == pytest.approx(t_ref, abs=1e-14)
+    assert f == pytest.approx(np.sqrt(0.05**2 + (0.8 - 2 * t_ref) ** 2 + (0.4 * t_ref - 0.1) ** 2), abs=1e-15)
+    # touching a face: 0
+    t, f, *n = segment_box_witness(0.1, -1.0, 0.0, 0.0, 2.0, 0.0, *h)
+    assert f == pytest.approx(0.0, abs=1e-15)

@@ -119,3 +119,43 @@ def test_scene_without_plane_or_obstacles():
     scene = ObstacleScene(workbench_height=None)
     obs = scene.perceived(0.0)
     assert obs.count == 0
+
+
+def test_capsule_and_box_tracks_move_with_their_motion_and_keep_their_column_order():
+    yaw = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
+    tracks = [
+        ObstacleTrack(
+            "fixture", Static([0.5, -0.3, 0.15]), 0.0, detected=False, half_extents=[0.1, 0.2, 0.15], rotation=yaw
+        ),
+        ObstacleTrack("ball", Static([0.5, 0.0, 0.3]), 0.1),
+        ObstacleTrack(
+            "bar", Conveyor([0.3, 0.0, 0.8], [0.0, 0.1, 0.0]), 0.03, segment=[0.0, 0.4, 0.0], offset=[0.0, 0.0, 0.1]
+        ),
+    ]
+    scene = ObstacleScene(tracks, human())
+    assert scene.obstacle_names[:3] == ("fixture", "ball", "bar") and scene.obstacle_names[3] == "human/head"
+    assert scene.columns[:3] == (("box", 0), ("sphere", 0), ("capsule", 0)) and scene.columns[3] == ("sphere", 1)
+    assert scene.obstacle_detected[:3] == (False, True, True)
+    truth = scene.truth(2.0)
+    mid = np.array([0.3, 0.2, 0.9])  # start + 2 s x 0.1 m/s, plus the offset
+    np.testing.assert_allclose(truth.capsule_A, [mid - np.array([0.0, 0.2, 0.0])], atol=1e-12)
+    np.testing.assert_allclose(truth.capsule_B, [mid + np.array([0.0, 0.2, 0.0])], atol=1e-12)
+    np.testing.assert_array_equal(truth.box_centers, [[0.5, -0.3, 0.15]])
+    np.testing.assert_array_equal(truth.box_rotations, [yaw])
+    np.testing.assert_array_equal(truth.box_half_extents, [[0.1, 0.2, 0.15]])
+    seen = scene.perceived(0.0)
+    assert seen.n_boxes == 0 and seen.n_capsules == 1  # the fixture is undetected
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"half_extents": [0.1, 0.0, 0.1]}, "half_extents"),
+        ({"half_extents": [0.1, 0.1, 0.1], "rotation": np.diag([1.0, 1.0, -1.0])}, "proper rotation"),
+        ({"rotation": np.eye(3)}, "only a box"),
+        ({"half_extents": [0.1, 0.1, 0.1], "segment": [0.0, 0.1, 0.0]}, "not both"),
+    ],
+)
+def test_bad_box_tracks_raise(kwargs, match):
+    with pytest.raises(ConfigError, match=match):
+        ObstacleTrack("b", Static([0, 0, 0]), 0.0, **kwargs)

@@ -176,3 +176,51 @@ def test_bad_calls_raise_config_error():
         Perception(PerceptionModel(), detected_spheres=[1, 0, 1]).step(0.0, truth(0.0))
     with pytest.raises(ConfigError, match="PerceptionModel"):
         Perception({"rate": 10})  # type: ignore[arg-type]
+
+
+# -- oriented boxes -----------------------------------------------------------------------------------
+ROT = np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])  # 90 degrees about z
+
+
+def truth_with_boxes(t: float) -> Obstacles:
+    """:func:`truth` plus two boxes: one moving with the sphere, one fixed."""
+    c = MOTION.position(t)
+    return truth(t).with_boxes(
+        [c + np.array([0.0, -0.4, 0.0]), [0.5, 0.5, 0.1]], [ROT, np.eye(3)], [[0.1, 0.2, 0.3], [0.05, 0.05, 0.05]]
+    )
+
+
+def test_box_centres_get_the_latency_and_noise_orientation_and_extents_pass_through():
+    sigma = 0.02
+    per = Perception(PerceptionModel(latency=0.05, noise_std=sigma, seed=4))
+    ts = np.arange(4000) * DT
+    out = [per.step(float(t), truth_with_boxes(float(t))) for t in ts]
+    late = [o for t, o in zip(ts, out, strict=True) if t > 0.06]
+    assert all(o.n_boxes == 2 for o in out)
+    assert all(t - 0.05 - 1e-9 <= o.timestamp <= t - 0.05 + 1e-9 for t, o in zip(ts, out, strict=True) if t > 0.06)
+    err = np.array([o.box_centers[0] - MOTION.position(o.timestamp) - [0.0, -0.4, 0.0] for o in late])
+    assert err.std() == pytest.approx(sigma, rel=0.10) and abs(err.mean()) < 0.1 * sigma
+    assert all(np.array_equal(o.box_rotations, [ROT, np.eye(3)]) for o in out)
+    assert all(np.array_equal(o.box_half_extents, [[0.1, 0.2, 0.3], [0.05, 0.05, 0.05]]) for o in out)
+
+
+def test_boxes_leave_the_sphere_and_capsule_noise_stream_unchanged():
+    """Box noise is drawn after the sphere and capsule rows: adding boxes changes none of their values."""
+
+    def series(make):
+        per = Perception(PerceptionModel(noise_std=0.01, dropout=0.1, seed=9))
+        out = [per.step(t, make(t)) for t in np.arange(300) * DT]
+        return np.array([np.concatenate([o.sphere_centers, o.capsule_A, o.capsule_B]) for o in out])
+
+    assert np.array_equal(series(truth), series(truth_with_boxes))
+
+
+def test_an_undetected_box_is_not_perceived_and_the_other_keeps_its_values():
+    per = Perception(PerceptionModel(), detected_boxes=np.array([False, True]))
+    for t in (0.0, 0.001, 0.002):
+        o = per.step(t, truth_with_boxes(t))
+        assert o.n_boxes == 1
+        np.testing.assert_array_equal(o.box_centers, [[0.5, 0.5, 0.1]])
+        np.testing.assert_array_equal(o.box_half_extents, [[0.05, 0.05, 0.05]])
+    with pytest.raises(ConfigError, match="fixed slot layout"):
+        per.step(0.003, truth(0.003))  # the boxes vanished from the truth

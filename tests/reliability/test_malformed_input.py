@@ -109,7 +109,9 @@ def _goes_bad(bad_goal, bad_velocity=(0.0, 0.0, 0.0), good=(0.5, 0.1, 0.4)):
     return goal
 
 
-@pytest.mark.parametrize("goal", [["a", "b", "c"], [1j, 0, 0], [[0.5], [0.1], [0.4]], None, "abc"])
+@pytest.mark.parametrize(
+    "goal", [["a", "b", "c"], [1j, 0, 0], [[0.5], [0.1], [0.4]], None, "abc", [1e300, 0.0, 0.0], [1e4, 0.0, 0.0]]
+)
 def test_a_malformed_goal_latches(robot, reach_demo, goal):
     c = _controller(robot, reach_demo, goals=[_goes_bad(goal)])
     c.reset(_state(0.0))
@@ -264,10 +266,14 @@ HUGE_CAPSULE = Obstacles(capsule_A=[[-1e200, 0.2, 0.45]], capsule_B=[[1e200, 0.2
         Obstacles(capsule_A=[[1e200, 0, 0]], capsule_B=[[1e200, 1e200, 0]], capsule_radii=[0.05]),
         Obstacles(sphere_centers=[[1e308, 0.2, 0.45]], sphere_radii=[0.05]),
         Obstacles.trusted(*([np.zeros(3)] * 9), None),  # type: ignore[arg-type]
+        Obstacles(sphere_centers=[[0.5, 0.2, 0.45]], sphere_radii=[0.05], timestamp=10**400),
+        Obstacles(sphere_centers=[[0.5, 0.2, 0.45]], sphere_radii=[0.05], timestamp=-(10**309)),
+        Obstacles(sphere_centers=np.tile([5.0, 5.0, 5.0], (2001, 1)), sphere_radii=np.full(2001, 0.05)),
     ],
     ids=[
         "dict", "list", "str", "int", "nan-stamp", "inf-stamp", "str-stamp", "complex-stamp", "huge-capsule",
-        "huge-capsule-far", "huge-sphere", "trusted-garbage",
+        "huge-capsule-far", "huge-sphere", "trusted-garbage", "int-stamp-beyond-float", "negative-huge-int-stamp",
+        "too-many-rows",
     ],
 )  # fmt: skip
 def test_a_bad_observation_is_rejected_not_stored_and_never_faults(ctrl, bad):
@@ -319,3 +325,24 @@ def test_huge_endpoints_give_finite_exact_parameters_in_the_geometry(robot, ctrl
     assert ctrl.avoidance.evaluate(kin, far).d_min > 1e150
     with np.errstate(over="ignore"):  # the reference squares 1e200
         assert point_segment_distance(np.array([1e200, 0.0, 0.0]), kin.capsules.A, kin.capsules.B).min() > 1e150
+
+
+@pytest.mark.parametrize("layout", ["read-only", "strided"])
+def test_read_only_or_strided_state_arrays_take_the_converted_path(ctrl, layout):
+    """A state backed by a read-only buffer (``np.frombuffer`` of a UDP packet) or a strided view gets the same
+    torque as a plain array, through a converted copy: the compiled kernels see only the one layout they were
+    built for (another layout is a new numba signature, compiled mid-run: seconds with a cold cache)."""
+    if layout == "read-only":
+        q = np.frombuffer(Q_START.astype(np.float64).tobytes(), dtype=np.float64)
+        assert not q.flags.writeable
+    else:
+        q = np.repeat(Q_START, 2)[::2]
+        assert not q.flags.c_contiguous
+    verdict = ctrl.safety.check_state(RobotState(0.001, q, np.zeros(7)))
+    assert verdict.state is not None and verdict.state.q.flags.writeable and verdict.state.q.flags.c_contiguous
+    ctrl.reset(_state(0.0))
+    odd = ctrl.step(RobotState(0.001, q, np.zeros(7)))
+    ctrl.reset(_state(0.0))
+    plain = ctrl.step(_state(0.001))
+    assert not odd.faulted
+    np.testing.assert_allclose(odd.tau_cmd, plain.tau_cmd, atol=1e-12)

@@ -49,7 +49,7 @@ def test_override_nested_list_and_mapping():
         ("obstacles.9.radius=1", "list index below 3"),
         ("duration", "key.sub=value"),
         ("duration.x=1", "is a value"),
-        ("obstacles.0.colour=red", r"obstacles\.0\.colour: unknown key; expected one of \['detected', 'motion'"),
+        ("obstacles.0.colour=red", r"obstacles\.0\.colour: unknown key; expected one of \[.*'detected', .*'motion'"),
         ("plant.timestep=-1", r"plant\.timestep: expected 0 < dt <= 0\.01 s, got -1\.0"),
         ("obstacles.0.motion.type=spiral", r"obstacles\.0\.motion\.type"),
     ],
@@ -182,3 +182,124 @@ def test_motion_needs_its_fields():
 def test_physical_body_needs_a_region():
     with pytest.raises(ScenarioError, match="needs an ISO/TS 15066 region"):
         registry.load("s3_push", ["obstacles.1.region=null"])
+
+
+# -- motion types take only their keys --------------------------------------------------------------
+#: one complete motion per type
+MOTIONS = {
+    "static": {"type": "static", "position": [0.5, 0.0, 0.4]},
+    "sinusoid": {"type": "sinusoid", "a": [0.5, 0, 0.4], "b": [0.5, 0, 0.8], "frequency": 0.1, "phase": 0.3},
+    "centered": {
+        "type": "centered",
+        "center": [0.5, 0, 0.4],
+        "amplitude": 0.2,
+        "direction": [0, 0, 1],
+        "frequency": 0.1,
+    },
+    "waypoints": {"type": "waypoints", "times": [0.0, 1.0], "points": [[0.5, 0, 0.4], [0.5, 0, 0.6]]},
+    "conveyor": {"type": "conveyor", "position": [0.5, 0, 0.4], "velocity": [0, 0.1, 0], "t_start": 1.0, "t_stop": 3},
+}
+#: a value for each motion key (to put on a type that does not use it)
+ANY_VALUE = {
+    "position": [0.0, 0.0, 0.0], "a": [0.0, 0.0, 0.0], "b": [0.0, 0.0, 0.0], "center": [0.0, 0.0, 0.0],
+    "direction": [0.0, 0.0, 1.0], "amplitude": 0.1, "frequency": 0.1, "phase": 0.5, "times": [0.0],
+    "points": [[0.0, 0.0, 0.0]], "velocity": [0.0, 0.0, 0.0], "t_start": 1.0, "t_stop": 2.0,
+}  # fmt: skip
+
+
+def _with_motion(motion):
+    data = registry.default_config("s3_push")
+    data["obstacles"][0]["motion"] = motion
+    return data
+
+
+@pytest.mark.parametrize("kind", sorted(MOTIONS))
+def test_each_motion_type_accepts_its_own_keys(kind):
+    motion = {**MOTIONS[kind], "park_after": 5.0, "park_to": [2.0, 2.0, 1.0], "park_duration": 0.5}
+    cfg = validate(_with_motion(motion))
+    assert cfg.obstacles[0].motion.type == kind
+
+
+@pytest.mark.parametrize(
+    ("kind", "key"),
+    [(kind, key) for kind in sorted(MOTIONS) for key in ANY_VALUE if key not in config.MOTION_KEYS[kind]],
+)
+def test_a_key_of_another_motion_type_is_an_error_naming_the_allowed_ones(kind, key):
+    allowed = ["type", *config.MOTION_KEYS[kind], *config.PARK_KEYS]
+    with pytest.raises(ScenarioError) as exc:
+        validate(_with_motion({**MOTIONS[kind], key: ANY_VALUE[key]}))
+    text = str(exc.value)
+    assert f"obstacles.0.motion.{key}: motion type '{kind}' takes no key '{key}'; expected one of {allowed}" in text
+
+
+def test_phase_on_a_centered_motion_is_refused():
+    """The issue's case: a ``phase`` on a ``centered`` motion was accepted and silently ignored."""
+    with pytest.raises(ScenarioError, match=r"obstacles\.0\.motion\.phase: motion type 'centered' takes no key"):
+        registry.load("s1_three_spheres", ["obstacles.0.motion.phase=1.0"])
+
+
+def test_motion_keys_cover_the_model():
+    """Every key of MotionConfig belongs to a motion type (or parks), so none is accepted and then ignored."""
+    used = {k for keys in config.MOTION_KEYS.values() for k in keys} | set(config.PARK_KEYS) | {"type"}
+    assert used == set(config.MotionConfig.model_fields)
+
+
+# -- scenario files -----------------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    ("spec", "is_name"),
+    [
+        ("s1_three_spheres", True),
+        ("nope", True),
+        ("my_cell.yaml", False),
+        ("my_cell.YML", False),
+        ("cells/my_cell", False),
+        ("./s1_three_spheres", False),
+    ],
+)
+def test_a_name_has_no_suffix_and_no_separator(spec, is_name):
+    assert registry.is_name(spec) is is_name
+
+
+def test_a_copied_shipped_file_loads_like_the_shipped_scenario(tmp_path):
+    path = tmp_path / "copy.yaml"
+    path.write_text(config.config_path("s3_push").read_text())
+    cfg = registry.load(str(path), ["duration=3"])
+    assert cfg.duration == 3.0 and type(cfg.checks) is registry.checks_model("s3_push")
+    assert registry.report_module(cfg) is registry.module("s3_push")
+    other = registry.load_file(path, ["name=my_push", "checks={}"])
+    assert type(other.checks) is config.Checks and registry.report_module(other).NAME == "user"
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        ("name: x\nduration: [1,\n", r"invalid YAML at line \d+, column \d+"),
+        ("- 1\n- 2\n", "expected a YAML mapping at the top level, got list"),
+        ("name: x\n", r"duration: Field required"),
+    ],
+)
+def test_bad_scenario_files(tmp_path, text, match):
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    with pytest.raises(ScenarioError, match=match):
+        registry.load(path)
+
+
+def test_missing_scenario_file(tmp_path):
+    with pytest.raises(ScenarioError, match=r"scenario file not found: expected a YAML file at .*absent\.yaml"):
+        registry.load(str(tmp_path / "absent.yaml"))
+
+
+def test_the_output_folder_is_checked_before_simulating(tmp_path, monkeypatch):
+    from pliant.scenarios import runner
+
+    def tripwire(*args, **kwargs):
+        raise AssertionError("simulated before checking the output folder")
+
+    monkeypatch.setattr(runner, "run_config", tripwire)
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    with pytest.raises(ScenarioError, match="found a file in the way"):
+        registry.run("s1_three_spheres", out_dir=blocker)
+    with pytest.raises(ScenarioError, match="cannot write there"):
+        registry.run_file(config.config_path("s1_three_spheres"), out_dir=blocker / "sub")

@@ -72,3 +72,107 @@ def test_a_pressing_body_is_measured_where_it_is_and_its_contact_force_balances_
     assert spring > 50.0  # it does press
     assert out["contact_force"][0] == pytest.approx(spring, rel=0.05)
     assert out["true_clearance"].min() < 0.0 < out["true_clearance"].max()  # penetrates C3 only
+
+
+# -- capsule and box obstacles --------------------------------------------------------------------------
+def _yaw(angle):
+    c, s = np.cos(angle), np.sin(angle)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _shape_cell():
+    """A sphere, a bar across the forearm and a turned box beside it, in the column order box, sphere, bar."""
+    from pliant.geometry.quaternion import rotmat_to_quat
+    from pliant.sim.cell import BoxBody, CapsuleBody
+
+    seg = np.array([0.0, 0.6, 0.2])
+    rot = _yaw(0.4)
+    cell = build_cell(
+        [SphereBody("ball", 0.05)],
+        capsules=[CapsuleBody("bar", 0.03, tuple(seg))],
+        solids=[BoxBody("fixture", (0.1, 0.08, 0.15), tuple(rotmat_to_quat(rot)), detected=False)],
+        columns=[("box", 0), ("sphere", 0), ("capsule", 0)],
+    )
+    mid = np.array([0.45, 0.05, 0.85])
+    truth = Obstacles.workbench().with_spheres([[0.45, 0.3, 0.6]], [0.05])
+    truth = truth.with_boxes([[0.55, -0.3, 0.15]], [rot], [[0.1, 0.08, 0.15]])
+    truth = Obstacles(
+        sphere_centers=truth.sphere_centers,
+        sphere_radii=truth.sphere_radii,
+        plane_points=truth.plane_points,
+        plane_normals=truth.plane_normals,
+        plane_influence=truth.plane_influence,
+        capsule_A=[mid - seg / 2],
+        capsule_B=[mid + seg / 2],
+        capsule_radii=[0.03],
+        box_centers=truth.box_centers,
+        box_rotations=truth.box_rotations,
+        box_half_extents=truth.box_half_extents,
+    )
+    return cell, truth
+
+
+def test_capsule_and_box_clearances_match_pinocchio_capsules_and_mujoco_geom_distance(robot):
+    import mujoco
+
+    from pliant.geometry.box import capsule_box
+    from pliant.geometry.distances import capsule_capsule
+
+    cell, truth = _shape_cell()
+    plant = cell.make_plant(0.001, Q_START)
+    gt = cell.ground_truth
+    gt.place(plant, truth.sphere_centers, None, truth)
+    out = gt.measure(plant, truth)  # straight after place(): the geoms' poses come from the mocap state
+    assert gt.channels["obstacle_clearance"] == (3,) and out["obstacle_clearance"].shape == (3,)
+    # Independent: the controller's Pinocchio capsules against the truth rows.
+    caps = robot.update(Q_START, np.zeros(7)).capsules
+    d_box = capsule_box(caps.A, caps.B, caps.radius, truth.box_centers, truth.box_rotations, truth.box_half_extents)
+    d_bar = capsule_capsule(caps.A, caps.B, caps.radius, truth.capsule_A, truth.capsule_B, truth.capsule_radii)
+    d_ball = np.stack([_segment_distance(truth.sphere_centers[0], caps.A, caps.B) - caps.radius - 0.05], axis=1)
+    ref = np.concatenate([d_box.distance, d_ball, d_bar.distance], axis=1)  # the cell's column order
+    np.testing.assert_allclose(out["obstacle_clearance"], ref.min(axis=0), atol=1e-9)
+    np.testing.assert_allclose(out["true_clearance"], ref.min(axis=1), atol=1e-9)
+    # finite, apart, and well inside the 1 m search distance of mj_geomDistance below
+    assert np.all(np.isfinite(out["obstacle_clearance"])) and 0.0 < out["obstacle_clearance"].min()
+    assert out["obstacle_clearance"].max() < 0.5
+    np.testing.assert_allclose(out["obstacle_centers"][0], truth.box_centers[0], atol=1e-12)
+    np.testing.assert_allclose(out["obstacle_centers"][2], [0.45, 0.05, 0.85], atol=1e-12)
+    assert np.isnan(out["obstacle_radii"][0]) and out["obstacle_radii"][2] == pytest.approx(0.03)
+    # Independent again: MuJoCo's own geom distance between the robot's capsule geoms and the obstacle geoms.
+    mujoco.mj_forward(plant.model, plant.data)
+    m, d = plant.model, plant.data
+    robot_geoms = [m.geom(f"capsule_{c.name}").id for c in cell_capsules()]
+    for col, body in ((0, "fixture"), (2, "bar")):
+        g = int(m.body_geomadr[m.body(body).id])
+        best = min(mujoco.mj_geomDistance(m, d, r, g, 1.0, None) for r in robot_geoms)
+        assert out["obstacle_clearance"][col] == pytest.approx(best, abs=1e-6)
+
+
+def cell_capsules():
+    from pliant.robot.description import RobotDescription
+
+    return RobotDescription.load().capsules
+
+
+def test_capsule_and_box_bodies_are_drawn_without_contact_in_their_colours():
+    from pliant.sim.cell import SEEN_RGBA, UNSEEN_RGBA
+
+    cell, _ = _shape_cell()
+    m = cell.model
+    for body, rgba in (("bar", SEEN_RGBA), ("fixture", UNSEEN_RGBA)):
+        g = int(m.body_geomadr[m.body(body).id])
+        assert m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0
+        np.testing.assert_allclose(m.geom_rgba[g], rgba, atol=1e-6)
+        assert m.body_mocapid[m.body(body).id] >= 0
+
+
+def test_columns_must_name_every_row_once():
+    from pliant.errors import ConfigError
+    from pliant.sim.cell import CapsuleBody
+
+    with pytest.raises(ConfigError, match="columns: expected each"):
+        build_cell(
+            [SphereBody("ball", 0.05)],
+            capsules=[CapsuleBody("bar", 0.03, (0.0, 0.5, 0.0))],
+            columns=[("sphere", 0), ("sphere", 0)],
+        )

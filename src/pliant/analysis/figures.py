@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -16,8 +17,10 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
+from numpy.typing import NDArray
 
-from pliant.analysis.log_access import c_sig, channel, scenario_name, static, tau0
+from pliant._types import FloatArray
+from pliant.analysis.log_access import c_sig, channel, find_config, scenario_name, static, tau0
 from pliant.body import iso15066
 from pliant.errors import ConfigError
 from pliant.sim.log import RunLog
@@ -57,7 +60,13 @@ def fig_metric(log: RunLog) -> Figure | None:
 
 
 def fig_path(log: RunLog, t_start: float | None = None) -> Figure | None:
-    """Demonstrated vs executed flange path in 3-D with the obstacles' centre paths (Figs. 5-7).
+    """Demonstrated vs executed flange path in 3-D with the obstacles the robot had to avoid (Figs. 5-7).
+
+    Drawn obstacles (:func:`avoided_obstacles`): every perceived one that comes near the path, and every one
+    whose true clearance fell below the avoidance influence distance. Each is drawn as its sphere where it
+    came closest to the robot (so a static obstacle shows) with its centre path when it moves. Spheres of a
+    group (names ``group/part``, e.g. the worker's 17) share one colour and one legend entry; the legend
+    sits outside the axes, right of them, so it never covers the data.
 
     Args:
         log: The run.
@@ -68,8 +77,8 @@ def fig_path(log: RunLog, t_start: float | None = None) -> Figure | None:
         return None
     t = log["t"]
     sel = np.ones(len(t), bool) if t_start is None else t >= t_start
-    fig = plt.figure(figsize=(7.0, 6.0))
-    ax = fig.add_subplot(projection="3d")
+    fig = plt.figure(figsize=(9.0, 6.0))
+    ax: Any = fig.add_axes((0.0, 0.02, 0.68, 0.9), projection="3d")  # an Axes3D
     demo = static(log, "demo_p")
     if demo is not None:
         ax.plot(*demo.T, "k--", lw=1.2, label="demonstrated")
@@ -81,23 +90,94 @@ def fig_path(log: RunLog, t_start: float | None = None) -> Figure | None:
     ax.scatter(*p[sel][-1], color="C3", marker="x", label="end")
     centers = channel(log, "obstacle_centers")
     if centers is not None:
-        names = list(log.meta.get("obstacle_names") or [])
-        # draw only where an obstacle is near the robot: a parked obstacle would stretch the axes
-        lo, hi = p[sel].min(axis=0) - 0.6, p[sel].max(axis=0) + 0.6
-        for i in range(centers.shape[1]):
+        names = list(log.meta.get("obstacle_names") or [f"obstacle {i}" for i in range(centers.shape[1])])
+        radii = channel(log, "obstacle_radii")
+        colours: dict[str, str] = {}
+        for i in avoided_obstacles(log, sel):
+            group = _group(names[i] if i < len(names) else f"obstacle {i}")
+            first = group not in colours
+            colour = colours.setdefault(group, f"C{4 + len(colours) % 6}")
             c = centers[sel, i]
-            c = c[np.isfinite(c).all(axis=1) & np.all((c >= lo) & (c <= hi), axis=1)]
-            if len(c):
-                name = names[i] if i < len(names) else f"obstacle {i}"
-                ax.plot(*c.T, color=f"C{4 + i % 6}", lw=0.9, alpha=0.8, label=f"{name} centre")
+            ok = np.isfinite(c).all(axis=1) & _near(c, p[sel])
+            label = _group_label(group, names) if first else "_nolegend_"
+            if np.ptp(c[ok], axis=0).max() > 1e-3:  # it moves: its centre path
+                ax.plot(*c[ok].T, color=colour, lw=0.9, alpha=0.8, label=label + " centre")
+                label = "_nolegend_"
+            k = _closest_tick(log, i, sel, ok)
+            r = float(radii[sel][k, i]) if radii is not None else 0.02
+            _sphere(ax, c[k], r, colour, label)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("z [m]")
     ax.set_aspect("equal")  # a bent path must look as bent as it is
     ax.set_title(_title(log, "demonstrated and executed path"))
-    ax.legend(loc="upper left", fontsize="small")
-    fig.tight_layout()
+    ax.legend(loc="upper left", bbox_to_anchor=(1.02, 0.95), fontsize="small", borderaxespad=0.0)
     return fig
+
+
+#: Obstacles farther than this from the executed path's bounding box are not drawn [m] (parked ones).
+PATH_VIEW = 0.6
+
+
+def _near(c: FloatArray, p: FloatArray) -> NDArray[np.bool_]:
+    lo, hi = np.nanmin(p, axis=0) - PATH_VIEW, np.nanmax(p, axis=0) + PATH_VIEW
+    return np.all((c >= lo) & (c <= hi), axis=1)
+
+
+def avoided_obstacles(log: RunLog, sel: NDArray[np.bool_] | None = None) -> list[int]:
+    """Indices of the obstacles the robot had to avoid in the ticks ``sel`` (all when None).
+
+    An obstacle counts when it is perceived (``meta["obstacle_detected"]``, all when absent) and comes within
+    :data:`PATH_VIEW` of the executed path's bounding box, or when its true clearance (``obstacle_clearance``)
+    fell below the avoidance influence distance (the config's ``influence``, else ``rho``).
+    """
+    centers, p = channel(log, "obstacle_centers"), channel(log, "p")
+    if centers is None or p is None:
+        return []
+    sel = np.ones(len(p), bool) if sel is None else sel
+    n = centers.shape[1]
+    detected = list(log.meta.get("obstacle_detected") or [True] * n)
+    clearance = channel(log, "obstacle_clearance")
+    influence = find_config(log.config, "influence") or find_config(log.config, "rho")
+    out = []
+    for i in range(n):
+        c = centers[sel, i]
+        near = (np.isfinite(c).all(axis=1) & _near(c, p[sel])).any()
+        close = (
+            clearance is not None
+            and influence is not None
+            and bool(np.nanmin(clearance[sel, i], initial=np.inf) < float(influence))
+        )
+        if (near and bool(detected[i] if i < len(detected) else True)) or close:
+            out.append(i)
+    return out
+
+
+def _group(name: str) -> str:
+    return name.split("/", 1)[0] if "/" in name else name
+
+
+def _group_label(group: str, names: list[str]) -> str:
+    members = sum(_group(n) == group for n in names)
+    return f"{group} ({members} spheres)" if members > 1 else group
+
+
+def _closest_tick(log: RunLog, i: int, sel: NDArray[np.bool_], ok: NDArray[np.bool_]) -> int:
+    """Index (into the selected ticks) where obstacle i came closest to the robot, among the ``ok`` ticks."""
+    clearance = channel(log, "obstacle_clearance")
+    idx = np.flatnonzero(ok)
+    if clearance is None or not len(idx) or not np.isfinite(clearance[sel][idx, i]).any():
+        return int(idx[len(idx) // 2]) if len(idx) else 0
+    return int(idx[np.nanargmin(clearance[sel][idx, i])])
+
+
+def _sphere(ax, centre: FloatArray, radius: float, colour: str, label: str) -> None:  # type: ignore[no-untyped-def]
+    """A sphere as three great circles (lines: cheap in 3-D, and they never hide the path)."""
+    a = np.linspace(0.0, 2.0 * np.pi, 49)
+    ring = np.stack([np.cos(a), np.sin(a), np.zeros_like(a)], axis=1) * radius
+    for k, perm in enumerate(((0, 1, 2), (0, 2, 1), (2, 0, 1))):
+        pts = centre + ring[:, perm]
+        ax.plot(*pts.T, color=colour, lw=0.8, alpha=0.7, label=label if k == 0 else "_nolegend_")
 
 
 def fig_error_time_scale(log: RunLog) -> Figure | None:

@@ -12,7 +12,6 @@ import math
 from typing import Any
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from pliant._types import FloatArray
 from pliant.errors import ConfigError
@@ -124,6 +123,8 @@ def path_distance(points: FloatArray, path: FloatArray, k: int = 4) -> FloatArra
     if len(path) == 1:
         return np.linalg.norm(pts - path[0], axis=1)
     k = min(k, len(path))
+    from scipy.spatial import cKDTree  # lazy: keeps scipy out of the start-up
+
     _, idx = cKDTree(path).query(pts, k=k)
     idx = np.asarray(idx).reshape(len(pts), k)
     seg = np.concatenate([np.clip(idx - 1, 0, len(path) - 2), np.clip(idx, 0, len(path) - 2)], axis=1)

@@ -106,7 +106,7 @@ def placement_errors(log: RunLog, window: float) -> list[float | None]:
 
 
 def obstacle_clearance(log: RunLog, names: list[str] | None = None) -> dict[str, float]:
-    """True minimum capsule distance per sphere obstacle over the run [m] (all of them, or ``names``)."""
+    """True minimum capsule distance per obstacle (sphere, capsule, box) over the run [m] (all, or ``names``)."""
     oc = log["obstacle_clearance"]
     out = {}
     for i, name in enumerate(log.meta.get("obstacle_names", [])):
@@ -117,7 +117,7 @@ def obstacle_clearance(log: RunLog, names: list[str] | None = None) -> dict[str,
 
 
 def perceived_clearance(log: RunLog) -> float:
-    """True minimum distance to every perceived obstacle (detected spheres, workbench) [m]; +inf if none."""
+    """True minimum distance to every perceived obstacle (any shape, and the workbench) [m]; +inf if none."""
     best = float("inf")
     det = np.asarray(log.meta.get("obstacle_detected", []), dtype=bool)
     if det.any():

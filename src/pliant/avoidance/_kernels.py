@@ -12,11 +12,13 @@ plain tuple of arrays in C, a ``NamedTuple`` instance in Python (~7 µs per call
 whole kernel with a few obstacles). Inside the kernel they are rebuilt as the named tuples (free).
 
 Obstacle rows are validated here with the rules of ``Obstacles.sanitized`` (a row with a non-finite value
-or a negative radius, a plane with a (near) zero normal or a non-positive/infinite influence, is skipped
-and counted, docs/algorithm.md §6.8), because ``sanitized()`` costs ~70 µs per call, several times this kernel.
+or a negative radius, a plane with a (near) zero normal or a non-positive/infinite influence, a box with a
+negative half extent or a rotation that is not proper, is skipped and counted, docs/algorithm.md §6.8),
+because ``sanitized()`` costs ~70 µs per call, several times this kernel.
 
-Columns of the pair table: spheres, planes, obstacle capsules, then one column per self-collision
-obstacle (robot capsule ``b`` against the capsules paired with it, docs/algorithm.md §6.7), in raw row order.
+Columns of the pair table: spheres, planes, obstacle capsules, oriented boxes, then one column per
+self-collision obstacle (robot capsule ``b`` against the capsules paired with it, docs/algorithm.md §6.7), in
+raw row order.
 """
 
 from __future__ import annotations
@@ -31,13 +33,15 @@ from numpy.typing import NDArray
 from pliant._types import FloatArray
 from pliant.avoidance.law import apply_law
 from pliant.avoidance.metric import pair_term
+from pliant.geometry.box import segment_box_witness
 from pliant.geometry.distances import capsule_plane_witness
+from pliant.geometry.obstacles import ROTATION_TOLERANCE
 from pliant.geometry.segment import NORMAL_EPS, fallback_normal, point_segment_t, segment_segment_st
 
 #: LLVM fast-math flags without 'nnan'/'ninf', which would let it delete the isfinite row checks.
 _FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 #: Kinds of obstacle row inside the kernel (self-collision pairs are capsules).
-_SPHERE, _PLANE, _CAPSULE = 0, 1, 2
+_SPHERE, _PLANE, _CAPSULE, _BOX = 0, 1, 2, 3
 
 
 class CapsuleSet(NamedTuple):
@@ -63,7 +67,8 @@ class CapsuleSet(NamedTuple):
 
 
 class ObstacleRows(NamedTuple):
-    """The obstacle arrays of ``Obstacles`` as given (rows may be invalid; the kernel skips and counts them)."""
+    """The obstacle arrays of ``Obstacles`` as given (rows may be invalid; the kernel skips and counts them); the
+    three box arrays packed as ``box_rows`` (M, 15), see :data:`BOX_WIDTH`."""
 
     sphere_centers: FloatArray
     sphere_radii: FloatArray
@@ -74,6 +79,12 @@ class ObstacleRows(NamedTuple):
     capsule_A: FloatArray
     capsule_B: FloatArray
     capsule_radii: FloatArray
+    box_rows: FloatArray
+
+
+#: Columns of ``ObstacleRows.box_rows``: centre [m], world-from-box rotation (row-major), half extents [m]. One
+#: array instead of three because each array argument costs ~0.15 µs of the call, also when it has no rows.
+BOX_CENTER, BOX_ROTATION, BOX_HALF, BOX_WIDTH = 0, 3, 12, 15
 
 
 class KernelParams(NamedTuple):
@@ -82,6 +93,7 @@ class KernelParams(NamedTuple):
     Attributes:
         rho: ρ [m]. d_min: floor of d' [m]. kappa: κ of eq. (14). lambda_c: λ_c of law A [m/rad].
         influence: Influence distance of spheres and capsules [m] (also the NaN plane influence).
+        box_influence: Influence distance of oriented boxes [m].
         beta: Soft saturation steepness [1/m]. law: 0 (B'), 1 (A), 2 (L). slots: obstacle slots N (float).
         soft: Soft saturation. max_task_speed: Bound on ``‖v_obs,P‖`` [m/s] (inf: none).
         velocity_bound: ``velocity_fraction * limit`` [rad/s], (n,).
@@ -93,6 +105,7 @@ class KernelParams(NamedTuple):
     kappa: float
     lambda_c: float
     influence: float
+    box_influence: float
     beta: float
     law: int
     slots: float
@@ -172,6 +185,65 @@ def _finite3(a, j):  # pragma: no cover - jitted
     return math.isfinite(a[j, 0]) and math.isfinite(a[j, 1]) and math.isfinite(a[j, 2])
 
 
+@njit(cache=True)
+def pack_boxes(centers, rotations, half_extents, out):  # pragma: no cover - jitted
+    """Write ``ObstacleRows.box_rows`` (M, 15) from the three ``Obstacles`` box arrays (the caller checks shapes)."""
+    for j in range(out.shape[0]):
+        for k in range(3):
+            out[j, BOX_CENTER + k] = centers[j, k]
+            out[j, BOX_HALF + k] = half_extents[j, k]
+            for m in range(3):
+                out[j, BOX_ROTATION + 3 * k + m] = rotations[j, k, m]
+
+
+@njit(cache=True, inline="always")
+def _rot(bx, j, a, b):  # pragma: no cover - jitted
+    return bx[j, 3 + 3 * a + b]
+
+
+@njit(cache=True)
+def _box_row_ok(bx, j):  # pragma: no cover - jitted
+    """``Obstacles.sanitized``'s test of box row j: finite, half extents >= 0, ``R^T R = I`` to
+    ``ROTATION_TOLERANCE`` and ``det R > 0``."""
+    for k in range(BOX_WIDTH):
+        if not math.isfinite(bx[j, k]):
+            return False
+    if bx[j, BOX_HALF] < 0.0 or bx[j, BOX_HALF + 1] < 0.0 or bx[j, BOX_HALF + 2] < 0.0:
+        return False
+    for a in range(3):
+        for b in range(3):
+            g = _rot(bx, j, 0, a) * _rot(bx, j, 0, b) + _rot(bx, j, 1, a) * _rot(bx, j, 1, b)
+            g += _rot(bx, j, 2, a) * _rot(bx, j, 2, b)
+            if abs(g - (1.0 if a == b else 0.0)) > ROTATION_TOLERANCE:
+                return False
+    r0 = _rot(bx, j, 0, 0) * (_rot(bx, j, 1, 1) * _rot(bx, j, 2, 2) - _rot(bx, j, 1, 2) * _rot(bx, j, 2, 1))
+    r1 = _rot(bx, j, 0, 1) * (_rot(bx, j, 1, 0) * _rot(bx, j, 2, 2) - _rot(bx, j, 1, 2) * _rot(bx, j, 2, 0))
+    r2 = _rot(bx, j, 0, 2) * (_rot(bx, j, 1, 0) * _rot(bx, j, 2, 1) - _rot(bx, j, 1, 1) * _rot(bx, j, 2, 0))
+    return r0 - r1 + r2 > 0.0
+
+
+@njit(cache=True)
+def _box_pair(A, B, i, bx, j):  # pragma: no cover - jitted
+    """Capsule axis i against box row j: ``(t, sdf of the axis point [m], world normal)`` (docs/algorithm.md §6.1).
+
+    The axis goes to the box frame (``x_box = Rᵀ (x - c)``), :func:`segment_box_witness` finds its exact
+    minimum there, and the normal comes back as ``R n_box``: ``∇_P sdf`` at the witness, so ``∂d/∂q = nᵀ J_P``
+    as for a sphere (the box does not move with q).
+    """
+    dx, dy, dz = A[i, 0] - bx[j, 0], A[i, 1] - bx[j, 1], A[i, 2] - bx[j, 2]
+    ex, ey, ez = B[i, 0] - A[i, 0], B[i, 1] - A[i, 1], B[i, 2] - A[i, 2]
+    r00, r01, r02 = bx[j, 3], bx[j, 4], bx[j, 5]
+    r10, r11, r12 = bx[j, 6], bx[j, 7], bx[j, 8]
+    r20, r21, r22 = bx[j, 9], bx[j, 10], bx[j, 11]
+    ax, ay, az = r00 * dx + r10 * dy + r20 * dz, r01 * dx + r11 * dy + r21 * dz, r02 * dx + r12 * dy + r22 * dz
+    ux, uy, uz = r00 * ex + r10 * ey + r20 * ez, r01 * ex + r11 * ey + r21 * ez, r02 * ex + r12 * ey + r22 * ez
+    t, f, lx, ly, lz = segment_box_witness(ax, ay, az, ux, uy, uz, bx[j, 12], bx[j, 13], bx[j, 14])
+    nx = r00 * lx + r01 * ly + r02 * lz
+    ny = r10 * lx + r11 * ly + r12 * lz
+    nz = r20 * lx + r21 * ly + r22 * lz
+    return t, f, nx, ny, nz
+
+
 @njit(cache=True, fastmath=_FASTMATH)
 def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cover - jitted
     """Fill the workspace's outputs and return the :class:`KernelStats` fields as a plain tuple.
@@ -192,8 +264,11 @@ def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cove
     sc, sr, sv = obs.sphere_centers, obs.sphere_radii, obs.sphere_velocities
     pp, pn, pinf = obs.plane_points, obs.plane_normals, obs.plane_influence
     ca, cb, cr = obs.capsule_A, obs.capsule_B, obs.capsule_radii
+    boxes = obs.box_rows
     spairs, wcol, prev, acc = prm.self_pairs, work.column_weight, work.prev_normals, work.acc
     ns, npl, nk, nsp = sc.shape[0], pp.shape[0], ca.shape[0], spairs.shape[0]
+    nbx = boxes.shape[0]
+    no = ns + npl + nk + nbx  # obstacle rows before the self-collision pairs
     G, cap_min, d_tab, g_tab = work.dm_dq, work.capsule_min, work.distance, work.gradient
     store = d_tab.shape[0] > 0
     for k in range(n):
@@ -214,7 +289,7 @@ def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cove
     dropped = 0
     best, bi, bj = math.inf, -1, -1
 
-    # One pass over the obstacle rows: spheres, planes, obstacle capsules (J_P2 = 0), then the self-collision
+    # One pass over the obstacle rows: spheres, planes, obstacle capsules (J_P2 = 0), boxes, then the self-collision
     # pairs (a robot capsule b as the obstacle of capsule a; its witness moves with q). A row fixes its column j,
     # the capsules [i0, i1) it pairs with, W_j and the scale ρ/influence; each pair then runs the one block below.
     for c in range(wcol.shape[0]):
@@ -222,8 +297,8 @@ def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cove
     for p in range(nsp):
         wcol[spairs[p, 2]] += w[spairs[p, 0]]
     scale = rho / prm.influence
-    for row in range(ns + npl + nk + nsp):
-        kind, i0, i1, ib, wsum, pscale = _CAPSULE, 0, C, -1, W, scale
+    for row in range(no + nsp):
+        kind, i0, i1, ib, wsum, pscale, jb = _CAPSULE, 0, C, -1, W, scale, 0
         ox = oy = oz = bx = by = bz = ro = pnx = pny = pnz = 0.0
         if row < ns:
             kind, j = _SPHERE, row
@@ -243,9 +318,13 @@ def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cove
             ok = _finite3(ca, jk) and _finite3(cb, jk) and math.isfinite(cr[jk]) and cr[jk] >= 0.0
             ox, oy, oz, bx, by, bz = ca[jk, 0], ca[jk, 1], ca[jk, 2], cb[jk, 0], cb[jk, 1], cb[jk, 2]
             ro = cr[jk]
+        elif row < no:
+            kind, jb, j = _BOX, row - ns - npl - nk, row
+            ok = _box_row_ok(boxes, jb)
+            pscale = rho / prm.box_influence
         else:
-            p = row - ns - npl - nk
-            ok, j = True, ns + npl + nk + spairs[p, 2]
+            p = row - no
+            ok, j = True, no + spairs[p, 2]
             i0, ib, wsum = spairs[p, 0], spairs[p, 1], wcol[spairs[p, 2]]
             i1 = i0 + 1
             ox, oy, oz, bx, by, bz, ro = A[ib, 0], A[ib, 1], A[ib, 2], B[ib, 0], B[ib, 1], B[ib, 2], rad[ib]
@@ -262,6 +341,9 @@ def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cove
             if kind == _PLANE:
                 t, h = capsule_plane_witness(ax, ay, az, B[i, 0], B[i, 1], B[i, 2], ox, oy, oz, pnx, pny, pnz)
                 d, nx, ny, nz = h - rad[i], pnx, pny, pnz
+            elif kind == _BOX:
+                t, h, nx, ny, nz = _box_pair(A, B, i, boxes, jb)
+                d = h - rad[i]
             else:
                 if kind == _SPHERE:
                     t = point_segment_t(ax, ay, az, B[i, 0], B[i, 1], B[i, 2], ox, oy, oz)
@@ -300,7 +382,7 @@ def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cove
                 _add_grad(g_tab[i, j], caps.J_A, caps.J_B, i, t, nx, ny, nz, 1.0)
                 if ib >= 0:
                     _add_grad(g_tab[i, j], caps.J_A, caps.J_B, ib, t_b, nx, ny, nz, -1.0)
-        if row < ns + npl + nk:
+        if row < no:
             nvalid += 1
     nvalid += wcol.shape[0]  # one slot per self-collision column
 

@@ -28,6 +28,8 @@ class AvoidanceParams:
         influence: Influence distance of spheres and capsules [m]; ``None`` means ρ. A pair's distance is
             scaled ``d' = d ρ / influence`` before saturation at ρ, so it is active for ``d < influence``.
             Planes use ``Obstacles.plane_influence`` (NaN there falls back to this value).
+        box_influence: Influence distance of oriented boxes (fixtures, a conveyor's parts) [m]; ``None`` means
+            that of spheres and capsules (``influence``, thus ρ by default).
         law: ``"B'"`` (default, denominator ``1 + |ξ| ||q̇_c||^2``), ``"A"`` (PPC pseudo-inverse) or ``"L"``
             (the printed eq. 14, one-sided; reproduction only: its denominator can turn negative).
         lambda_c: Regulariser λ_c of law A, in the units of ||q̇_c|| = ||∂m/∂q|| [m/rad].
@@ -49,6 +51,7 @@ class AvoidanceParams:
     rho: float = 0.38
     d_min: float = 1e-3
     influence: float | None = None
+    box_influence: float | None = None
     law: LawName = "B'"
     lambda_c: float = 0.1
     velocity_fraction: float = 0.5
@@ -73,6 +76,15 @@ class AvoidanceParams:
             raise ConfigError(
                 f"AvoidanceParams.influence: expected None or a finite number > 0 [m], got {self.influence!r}"
             )
+        if self.box_influence is not None and (
+            isinstance(self.box_influence, bool)
+            or not isinstance(self.box_influence, int | float)
+            or not math.isfinite(self.box_influence)
+            or self.box_influence <= 0.0
+        ):
+            raise ConfigError(
+                f"AvoidanceParams.box_influence: expected None or a finite number > 0 [m], got {self.box_influence!r}"
+            )
         if self.law not in LAW_CODES:
             raise ConfigError(f"AvoidanceParams.law: expected one of {sorted(LAW_CODES)}, got {self.law!r}")
         if self.saturation not in ("hard", "soft"):
@@ -91,6 +103,11 @@ class AvoidanceParams:
     def default_influence(self) -> float:
         """Influence distance of spheres and capsules [m] (ρ unless set)."""
         return self.rho if self.influence is None else float(self.influence)
+
+    @property
+    def box_influence_distance(self) -> float:
+        """Influence distance of oriented boxes [m] (:attr:`default_influence` unless set)."""
+        return self.default_influence if self.box_influence is None else float(self.box_influence)
 
     @property
     def law_code(self) -> int:

@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike
 
 from pliant._types import FloatArray
 from pliant._validate import as_array
-from pliant.avoidance._kernels import KernelParams, Workspace, avoidance_kernel
+from pliant.avoidance._kernels import BOX_WIDTH, KernelParams, Workspace, avoidance_kernel, pack_boxes
 from pliant.avoidance.params import AvoidanceParams
 from pliant.errors import ConfigError, ShapeError
 from pliant.geometry.obstacles import Obstacles
@@ -20,6 +20,7 @@ from pliant.robot.kinematics import Kinematics
 _EMPTY2 = np.zeros((0, 0))
 _EMPTY3 = np.zeros((0, 0, 0))
 _NO_PAIRS = np.zeros((0, 3), np.int64)
+_NO_BOXES = np.zeros((0, BOX_WIDTH))
 #: What :meth:`AvoidanceField.kernel_args` returns: the plain-tuple forms of the kernel's four structures.
 KernelArgs = tuple[tuple[Any, ...], tuple[Any, ...], tuple[Any, ...], tuple[Any, ...]]
 
@@ -36,10 +37,11 @@ class AvoidanceSignal:
             translational part exceeds ``AvoidanceParams.max_task_speed``.
         d_min: True signed minimum distance over all pairs [m] (not floored or saturated; +inf if none).
         closest: ``(capsule index, kind, obstacle row)`` of that pair; kind is ``"sphere"``, ``"plane"``,
-            ``"capsule"`` or ``"self"`` (row = the other robot capsule, 0-based), ``(-1, "none", -1)`` if none.
-            Rows index the ``Obstacles`` as given (dropped rows keep their place).
+            ``"capsule"``, ``"box"`` or ``"self"`` (row = the other robot capsule, 0-based), ``(-1, "none", -1)``
+            if none. Rows index the ``Obstacles`` as given (dropped rows keep their place).
         capsule_min_distance: True minimum distance per capsule [m] (+inf if none), shape (C,).
-        dropped: Obstacle rows skipped as invalid (non-finite values, negative radius, zero normal).
+        dropped: Obstacle rows skipped as invalid (non-finite values, negative radius or half extent, zero
+            normal, a box rotation that is not proper).
         denominator_min: The printed law's ``1 + ξ ||q̇_c||²`` this tick (negative: L would push inwards).
         contact: Any true distance <= 0.
         saturated: q̇_obs was scaled down to the joint velocity bound, or v_obs to the task speed bound.
@@ -65,7 +67,7 @@ class PairTable:
     Attributes:
         distance: d_ij [m], shape (C, columns); +inf for dropped rows and non-pairs.
         gradient: ∂d_ij/∂q [m/rad], shape (C, columns, n); zero where ``distance`` is +inf.
-        kinds: Kind of each column (``"sphere"``, ``"plane"``, ``"capsule"``, ``"self"``).
+        kinds: Kind of each column (``"sphere"``, ``"plane"``, ``"capsule"``, ``"box"``, ``"self"``).
         rows: Obstacle row (or robot capsule for ``"self"``) of each column.
     """
 
@@ -100,6 +102,7 @@ class AvoidanceField:
         self._params_args: tuple[Any, ...] = ()
         self._work = Workspace(*(np.zeros(0),) * 9)
         self._work_args: tuple[Any, ...] = ()
+        self._boxes = _NO_BOXES
 
     def _setup(self, c: int) -> None:
         """(Re)build the parameters and the buffers for C capsules, with the self-collision pair list."""
@@ -120,6 +123,7 @@ class AvoidanceField:
             kappa=float(p.kappa),
             lambda_c=float(p.lambda_c),
             influence=float(p.default_influence),
+            box_influence=float(p.box_influence_distance),
             beta=float(p.beta),
             law=int(p.law_code),
             slots=float(p.obstacle_slots),
@@ -155,10 +159,16 @@ class AvoidanceField:
         if caps.J_A.shape[2] != self._n:
             raise ShapeError(f"capsule Jacobians: expected {self._n} joints, got {caps.J_A.shape[2]}")
         cols = ob.sphere_centers.shape[0] + ob.plane_points.shape[0] + ob.capsule_A.shape[0]
-        cols += len(self._self_rows)
+        nb = ob.box_centers.shape[0]
+        cols += nb + len(self._self_rows)
         if self._work.prev_normals.shape[0] != cols:  # obstacle set changed: forget old normals
             self._work = self._work._replace(prev_normals=np.zeros((cols, c, 3)))
             self._work_args = tuple(self._work)
+        # without box centres there are no box rows (mismatched rotations or extents of an unvalidated
+        # ``Obstacles.trusted`` are the safety layer's to reject, and _box_rows raises on them)
+        boxes = _box_rows(ob, self._boxes) if nb else _NO_BOXES
+        if nb:
+            self._boxes = boxes
         work = self._work_args
         if d_tab.shape[0]:
             work = tuple(self._work._replace(distance=d_tab, gradient=g_tab))
@@ -167,6 +177,7 @@ class AvoidanceField:
             ob.sphere_centers, ob.sphere_radii, ob.sphere_velocities,
             ob.plane_points, ob.plane_normals, ob.plane_influence,
             ob.capsule_A, ob.capsule_B, ob.capsule_radii,
+            boxes,
         )  # fmt: skip  # ObstacleRows order
         return capsules, obstacles, self._params_args, work
 
@@ -205,7 +216,9 @@ class AvoidanceField:
             self._setup(c)
         ob = obstacles
         kinds = ("sphere",) * ob.n_spheres + ("plane",) * ob.n_planes + ("capsule",) * ob.n_capsules
+        kinds += ("box",) * ob.n_boxes
         rows = tuple(range(ob.n_spheres)) + tuple(range(ob.n_planes)) + tuple(range(ob.n_capsules))
+        rows += tuple(range(ob.n_boxes))
         kinds += ("self",) * len(self._self_rows)
         rows += self._self_rows
         d_tab, g_tab = np.empty((c, len(kinds))), np.empty((c, len(kinds), n))
@@ -215,14 +228,36 @@ class AvoidanceField:
     def _closest(self, bi: int, bj: int, ob: Obstacles) -> tuple[int, str, int]:
         if bi < 0:
             return (-1, "none", -1)
-        ns, npl, nk = ob.n_spheres, ob.n_planes, ob.n_capsules
-        if bj < ns:
-            return (bi, "sphere", bj)
-        if bj < ns + npl:
-            return (bi, "plane", bj - ns)
-        if bj < ns + npl + nk:
-            return (bi, "capsule", bj - ns - npl)
-        return (bi, "self", self._self_rows[bj - ns - npl - nk])
+        j = bj  # the column, less each kind's rows in turn (shapes read directly: properties cost ~0.15 µs each)
+        for kind, rows in (("sphere", ob.sphere_centers), ("plane", ob.plane_points), ("capsule", ob.capsule_A)):
+            if j < rows.shape[0]:
+                return (bi, kind, j)
+            j -= rows.shape[0]
+        if j < ob.box_centers.shape[0]:
+            return (bi, "box", j)
+        return (bi, "self", self._self_rows[j - ob.box_centers.shape[0]])
+
+
+def _box_rows(ob: Obstacles, buffer: FloatArray) -> FloatArray:
+    """The kernel's packed box rows (centre, rotation row-major, half extents), (M, 15), written into ``buffer``
+    when it has M rows (else into a new array); ~1 µs, only with boxes.
+
+    Raises:
+        ShapeError: the three box arrays do not have matching (M, 3), (M, 3, 3), (M, 3) float64 shapes (an
+            unvalidated ``Obstacles.trusted``).
+    """
+    c, r, h = ob.box_centers, ob.box_rotations, ob.box_half_extents
+    m = c.shape[0]
+    if m == 0 and r.shape[0] == 0 and h.shape[0] == 0:
+        return _NO_BOXES
+    if c.shape != (m, 3) or r.shape != (m, 3, 3) or h.shape != (m, 3):
+        raise ShapeError(f"box rows: expected (M, 3), (M, 3, 3), (M, 3), got {c.shape}, {r.shape}, {h.shape}")
+    out = buffer if buffer.shape[0] == m else np.empty((m, BOX_WIDTH))
+    if c.dtype == r.dtype == h.dtype == np.float64:
+        pack_boxes(c, r, h, out)
+    else:
+        out[:] = np.concatenate((c, r.reshape(m, 9), h), axis=1)
+    return out
 
 
 def is_finite_signal(sig: AvoidanceSignal) -> bool:

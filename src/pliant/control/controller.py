@@ -370,6 +370,10 @@ class Controller:
         except Exception as exc:  # a user callable: whatever it raises must not escape the tick
             error = f"{type(exc).__name__}: {exc}"
         g, dg = _vec3(g_raw), _vec3(dg_raw)
+        bound = self.safety.params.obstacle_bound  # a goal [m] or goal speed [m/s] beyond it is a corrupt value
+        if g is not None and dg is not None and max(float(np.abs(g).max()), float(np.abs(dg).max())) > bound:
+            error = f"beyond the physical bound of {bound:g} m (or m/s)"
+            g = None
         if g is None or dg is None:
             reason = f"non-finite or malformed goal at t={t}: {error or (g_raw, dg_raw)}"
             return self.dmp.goal_p, None, None, _GOAL_NONFINITE | self.safety.latch(reason)

@@ -110,6 +110,10 @@ class SafetyParams:
         obstacle_bound: An obstacle observation with a finite coordinate [m] or sphere speed [m/s] beyond this
             magnitude, or a radius or plane influence [m] above it, is rejected as a whole (a corrupt message, not
             a workcell; a witness point on such a segment carries ~1e-16 of it in round-off). docs/algorithm.md §7.3.
+            A moving goal [m] or its velocity [m/s] beyond it is a malformed goal (a fault).
+        max_obstacle_rows: An observation with more rows than this (spheres + planes + capsules + boxes) is rejected
+            as a whole: the per-tick cost grows linearly (about 0.15 us per sphere row), and 10^4 rows would take
+            ~0.1 s, a hundred 1 kHz cycles.
     """
 
     torque_limit_fraction: float = 1.0
@@ -121,6 +125,7 @@ class SafetyParams:
     state_position_margin: float = 0.2
     state_velocity_factor: float = 3.0
     obstacle_bound: float = 1000.0
+    max_obstacle_rows: int = 2000
 
     def __post_init__(self) -> None:
         if not 0.0 < self.torque_limit_fraction <= 1.0:
@@ -135,5 +140,7 @@ class SafetyParams:
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
                 raise ConfigError(f"{name}: expected a finite value >= 0, got {value}")
+        if int(self.max_obstacle_rows) != self.max_obstacle_rows or self.max_obstacle_rows < 1:
+            raise ConfigError(f"max_obstacle_rows: expected an integer >= 1, got {self.max_obstacle_rows}")
         if int(self.max_missed_cycles) != self.max_missed_cycles or self.max_missed_cycles < 1:
             raise ConfigError(f"max_missed_cycles: expected an integer >= 1, got {self.max_missed_cycles}")

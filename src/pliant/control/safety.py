@@ -89,6 +89,18 @@ class ShapedTorque(NamedTuple):
     flags: int
 
 
+def _finite_real(value: Real) -> bool:
+    """``math.isfinite`` that also answers for ints beyond the float range (``10**400`` is not finite here)."""
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
+
+
+def _kernel_layout(a: FloatArray) -> bool:
+    return bool(a.flags.c_contiguous and a.flags.writeable)
+
+
 class SafetyLayer:
     """Checks inputs, shapes the torque, and latches faults (docs/algorithm.md §7).
 
@@ -187,12 +199,14 @@ class SafetyLayer:
         if type(state) is RobotState:
             q, dq, t = state.q, state.dq, state.t
             if type(q) is np.ndarray and type(dq) is np.ndarray and q.dtype == dq.dtype == np.float64:
-                if isinstance(t, float):
+                # contiguous and writable: the layout the compiled kernels were built for (any other layout is a
+                # new numba signature, compiled mid-run: 45 ms warm, seconds with a cold cache)
+                if isinstance(t, float) and _kernel_layout(q) and _kernel_layout(dq):
                     return state
         st: Any = state
         try:  # anything with q, dq, t that reads as real numbers (a driver's own state type, lists, ints)
-            q_arr = np.ascontiguousarray(st.q, dtype=np.float64)
-            dq_arr = np.ascontiguousarray(st.dq, dtype=np.float64)
+            q_arr = np.array(st.q, dtype=np.float64, order="C")  # a copy: writable and contiguous
+            dq_arr = np.array(st.dq, dtype=np.float64, order="C")
             t_val = float(st.t)
         except (TypeError, ValueError, OverflowError, AttributeError):
             return None
@@ -209,22 +223,30 @@ class SafetyLayer:
 
         Rejected: a value that is not an :class:`Obstacles`; a time stamp that is neither ``None`` nor a finite
         real number; arrays of the wrong rank or whose row counts do not match; a finite coordinate or sphere
-        speed [m/s] beyond ``SafetyParams.obstacle_bound`` in magnitude, or a radius or influence [m] above it
-        (1e3 by default: no workcell measurement is that large, and a witness point on such a segment carries
+        speed [m/s] beyond ``SafetyParams.obstacle_bound`` in magnitude, or a radius, influence or box half extent [m]
+        above it (1e3 by default: no workcell measurement is that large, and a witness point on such a segment carries
         ~1e-16 of it in round-off). Rows with NaN/inf or a negative radius are not judged here: the avoidance
         kernel drops them row by row (docs/algorithm.md §6.8). Never raises.
         """
         if type(obstacles) is not Obstacles:
             return f"not an Obstacles: {type(obstacles).__name__}"
         ts = obstacles.timestamp
-        if ts is not None and (isinstance(ts, bool) or not isinstance(ts, Real) or not math.isfinite(ts)):
+        if ts is not None and (isinstance(ts, bool) or not isinstance(ts, Real) or not _finite_real(ts)):
             return f"time stamp not a finite real number: {ts!r}"
         o = obstacles
+        try:
+            rows = len(o.sphere_centers) + len(o.plane_points) + len(o.capsule_A) + len(o.box_centers)
+        except TypeError:
+            return "malformed arrays: not sized"
+        if rows > self.params.max_obstacle_rows:
+            return f"{rows} obstacle rows; expected at most max_obstacle_rows = {self.params.max_obstacle_rows}"
         try:
             code = observation_check(
                 o.sphere_centers, o.sphere_radii, o.sphere_velocities, o.plane_points, o.plane_normals,
                 o.plane_influence, o.capsule_A, o.capsule_B, o.capsule_radii, self._bound,
             )  # fmt: skip
+            if code == 0 and (o.box_centers.shape[0] or o.box_rotations.shape[0] or o.box_half_extents.shape[0]):
+                code = _box_check(o.box_centers, o.box_rotations, o.box_half_extents, self._bound)
         except Exception as exc:  # arrays of the wrong type or rank (an unvalidated ``Obstacles.trusted``)
             return f"malformed arrays: {type(exc).__name__}"
         if code == 1:
@@ -266,6 +288,9 @@ class SafetyLayer:
             o.capsule_B,
             o.capsule_radii + grow,
             o.timestamp,
+            o.box_centers,
+            o.box_rotations,
+            o.box_half_extents + grow,  # the grown box contains the box swept by ``grow`` in every direction
         )
         pause = age > self.params.stale_timeout
         return ObstacleView(inflated, pause, _F.OBSTACLES_STALE | (_F.DMP_PAUSED if pause else _F.NONE))
@@ -320,3 +345,14 @@ class SafetyLayer:
         view = out.view()
         view.flags.writeable = False  # the rate limit's reference: a caller editing tau_cmd must not move it
         return _new(ShapedTorque, (view, flags))
+
+
+def _box_check(bc: FloatArray, br: FloatArray, bh: FloatArray, bound: float) -> int:
+    """``observation_check``'s codes for the box rows (run only when there are boxes; rotation entries and centre
+    coordinates are judged by magnitude, half extents by value; non-finite and bad rotations are the kernel's)."""
+    if bc.ndim != 2 or br.ndim != 3 or bh.ndim != 2 or bc.shape[1] != 3 or br.shape[1:] != (3, 3) or bh.shape[1] != 3:
+        return 1
+    if br.shape[0] != bc.shape[0] or bh.shape[0] != bc.shape[0]:
+        return 1
+    beyond = np.any((np.abs(bc) > bound) & np.isfinite(bc)) or np.any((np.abs(br) > bound) & np.isfinite(br))
+    return 2 if beyond or np.any((bh > bound) & np.isfinite(bh)) else 0

@@ -114,6 +114,127 @@ def _capsule_box_kernel(A, B, r, centers, rot, half, d, pa, pb, nrm, tt):  # pra
                 pa[i, j, k] = A[i, k] + t * (B[i, k] - A[i, k]) - r[i] * nw
 
 
+@njit(cache=True, inline="always")
+def _pick(k, x, y, z):  # pragma: no cover - jitted
+    return x if k == 0 else (y if k == 1 else z)
+
+
+@njit(cache=True)
+def _axis_breakpoint(b, ax, ay, az, ux, uy, uz, hx, hy, hz):  # pragma: no cover - jitted
+    """Breakpoint ``b`` (0..10) of ``sdf`` along the axis: the ends, then where ``a_k + t u_k`` is -h_k, 0, +h_k
+    (NaN when outside (0, 1) or the axis is parallel to that plane)."""
+    if b < 2:
+        return float(b)
+    k, s = (b - 2) // 3, (b - 2) % 3 - 1
+    a, u, h = _pick(k, ax, ay, az), _pick(k, ux, uy, uz), _pick(k, hx, hy, hz)
+    if u == 0.0:
+        return math.nan
+    t = (s * h - a) / u
+    return t if 0.0 < t < 1.0 else math.nan
+
+
+@njit(cache=True, inline="always")
+def _linear_q(a, u, h, tm):  # pragma: no cover - jitted
+    """``q = |a + t u| - h = α + β t`` on a piece where the sign of ``a + t u`` is that at ``tm``: (α, β)."""
+    sg = 1.0 if a + tm * u >= 0.0 else -1.0
+    return sg * a - h, sg * u
+
+
+@njit(cache=True, inline="always")
+def _crossing(al, be, am, bm, t0, t1):  # pragma: no cover - jitted
+    """Where the lines α + β t cross inside (t0, t1), else NaN."""
+    if be == bm:
+        return math.nan
+    t = (am - al) / (be - bm)
+    return t if t0 < t < t1 else math.nan
+
+
+@njit(cache=True)
+def _piece_minimum(t0, t1, ax, ay, az, ux, uy, uz, hx, hy, hz):  # pragma: no cover - jitted
+    """The interior minimiser of ``sdf`` on a piece [t0, t1] without breakpoints inside (NaN: only the ends).
+
+    On such a piece the sign of each box-frame coordinate and whether it lies beyond its face are fixed, so
+    ``q_k = |p_k| - h_k = α_k + β_k t`` are linear: outside, ``sdf² = Σ_{q_k > 0} q_k²`` is a quadratic (its
+    vertex); inside, ``sdf = max_k q_k`` is piecewise linear (the crossings ``q_k = q_l``; returned is the one
+    with the lowest sdf).
+    """
+    tm = 0.5 * (t0 + t1)
+    a0, b0 = _linear_q(ax, ux, hx, tm)
+    a1, b1 = _linear_q(ay, uy, hy, tm)
+    a2, b2 = _linear_q(az, uz, hz, tm)
+    sab, sbb, outside = 0.0, 0.0, False
+    if a0 + b0 * tm > 0.0:
+        outside, sab, sbb = True, sab + a0 * b0, sbb + b0 * b0
+    if a1 + b1 * tm > 0.0:
+        outside, sab, sbb = True, sab + a1 * b1, sbb + b1 * b1
+    if a2 + b2 * tm > 0.0:
+        outside, sab, sbb = True, sab + a2 * b2, sbb + b2 * b2
+    if outside:
+        return min(max(-sab / sbb, t0), t1) if sbb > 0.0 else math.nan
+    best_t, best_f = math.nan, math.inf
+    for t in (_crossing(a0, b0, a1, b1, t0, t1), _crossing(a0, b0, a2, b2, t0, t1), _crossing(a1, b1, a2, b2, t0, t1)):
+        if not math.isnan(t):
+            f = _axis_sdf_s(t, ax, ay, az, ux, uy, uz, hx, hy, hz)
+            if f < best_f:
+                best_t, best_f = t, f
+    return best_t
+
+
+@njit(cache=True, inline="always")
+def _axis_sdf_s(t, ax, ay, az, ux, uy, uz, hx, hy, hz):  # pragma: no cover - jitted
+    return _box_sdf(ax + t * ux, ay + t * uy, az + t * uz, hx, hy, hz)
+
+
+@njit(cache=True)
+def segment_box_witness(ax, ay, az, ux, uy, uz, hx, hy, hz):  # pragma: no cover - jitted
+    """Exact minimum of the box sdf along the axis ``a + t u``, t ∈ [0, 1], all in the box frame.
+
+    The sdf along the axis is convex and smooth between at most 9 breakpoints (where a coordinate crosses a
+    face plane or zero): the lowest breakpoint (ends included) brackets the minimum between its neighbours,
+    and each of the two pieces has a closed-form minimiser (:func:`_piece_minimum`). ~20 sdf evaluations,
+    exact to round-off (the golden section of :func:`capsule_box` needs 80 for the same).
+
+    Returns:
+        ``(t, f, nx, ny, nz)``: the axis parameter, the signed distance ``f`` of the axis point (negative inside),
+        and the unit normal of the box surface there, box frame (outside: from the closest surface point
+        towards the axis point, the sdf's gradient; inside: the nearest face's normal, lower axis on ties).
+    """
+    best_t, best_f = 0.0, math.inf
+    for b in range(11):
+        t = _axis_breakpoint(b, ax, ay, az, ux, uy, uz, hx, hy, hz)
+        if not math.isnan(t):
+            f = _axis_sdf_s(t, ax, ay, az, ux, uy, uz, hx, hy, hz)
+            if f < best_f:
+                best_t, best_f = t, f
+    lo, hi = 0.0, 1.0
+    for b in range(11):
+        t = _axis_breakpoint(b, ax, ay, az, ux, uy, uz, hx, hy, hz)
+        if t < best_t and t > lo:
+            lo = t
+        if t > best_t and t < hi:
+            hi = t
+    for t0, t1 in ((lo, best_t), (best_t, hi)):
+        if t1 > t0:
+            t = _piece_minimum(t0, t1, ax, ay, az, ux, uy, uz, hx, hy, hz)
+            if not math.isnan(t):
+                f = _axis_sdf_s(t, ax, ay, az, ux, uy, uz, hx, hy, hz)
+                if f < best_f:
+                    best_t, best_f = t, f
+    px, py, pz = ax + best_t * ux, ay + best_t * uy, az + best_t * uz
+    if best_f > 0.0:
+        inv = 1.0 / best_f
+        nx = (px - min(max(px, -hx), hx)) * inv
+        ny = (py - min(max(py, -hy), hy)) * inv
+        nz = (pz - min(max(pz, -hz), hz)) * inv
+        return best_t, best_f, nx, ny, nz
+    qx, qy, qz = abs(px) - hx, abs(py) - hy, abs(pz) - hz
+    if qx >= qy and qx >= qz:
+        return best_t, best_f, (1.0 if px >= 0.0 else -1.0), 0.0, 0.0
+    if qy >= qz:
+        return best_t, best_f, 0.0, (1.0 if py >= 0.0 else -1.0), 0.0
+    return best_t, best_f, 0.0, 0.0, (1.0 if pz >= 0.0 else -1.0)
+
+
 def capsule_box(
     A: ArrayLike,
     B: ArrayLike,

@@ -1,11 +1,11 @@
-"""Obstacles as batched arrays: spheres, planes and capsules (what perception hands the controller)."""
+"""Obstacles as batched arrays: spheres, planes, capsules and oriented boxes (what perception hands the controller)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from pliant._types import FloatArray
 from pliant._validate import as_array
@@ -14,12 +14,42 @@ from pliant.errors import ShapeError
 #: Influence distance of the workbench plane [m] (docs/decisions.md: at rho it biases the goal by 2-17 mm).
 WORKBENCH_INFLUENCE = 0.10
 
+#: Tolerance on ``R^T R = I`` (largest entry of the difference) for a box rotation (with ``det R > 0``).
+ROTATION_TOLERANCE = 1e-6
+
+#: Shared empty box rows of :meth:`Obstacles.trusted` (writable like every other row: a read-only array is
+#: another numba type, i.e. a second compiled avoidance kernel; with no rows there is nothing to write).
+_NO_ROWS3 = np.zeros((0, 3))
+_NO_ROWS33 = np.zeros((0, 3, 3))
+
 
 def _rows(value: ArrayLike | None, width: int | None, name: str) -> FloatArray:
     if value is None:
         return np.zeros((0, width) if width else (0,))
     shape: tuple[int | None, ...] = (None, width) if width else (None,)
     return as_array(value, shape, name, finite=False)
+
+
+def _rotations(value: ArrayLike | None) -> FloatArray:
+    if value is None:
+        return np.zeros((0, 3, 3))
+    return as_array(value, (None, 3, 3), "box_rotations", finite=False)
+
+
+def proper_rotations(rot: FloatArray, tol: float = ROTATION_TOLERANCE) -> NDArray[np.bool_]:
+    """Which of the (N, 3, 3) matrices are finite proper rotations: ``R^T R = I`` to ``tol`` (largest entry of
+    the difference) and ``det R > 0`` (the avoidance kernel applies the same test per tick).
+
+    Returns:
+        A boolean mask of shape (N,).
+    """
+    if rot.shape[0] == 0:
+        return np.zeros(0, dtype=bool)
+    finite: NDArray[np.bool_] = np.asarray(np.isfinite(rot).all(axis=(1, 2)))
+    r = np.where(finite[:, None, None], rot, 0.0)
+    gram_err = np.abs(np.einsum("nki,nkj->nij", r, r) - np.eye(3)).max(axis=(1, 2))
+    ok: NDArray[np.bool_] = finite & (gram_err <= tol) & (np.linalg.det(r) > 0.0)
+    return ok
 
 
 @dataclass(frozen=True, slots=True)
@@ -45,6 +75,11 @@ class Obstacles:
         capsule_radii: Radii [m], shape (K,).
         timestamp: Time of the observation [s]; ``None`` means "when the controller received it" (it then ages
             from its arrival while it is reused).
+        box_centers: Oriented-box centres (fixtures, a conveyor's parts), world frame [m], shape (M, 3).
+        box_rotations: World-from-box rotation matrices, shape (M, 3, 3): ``x_world = c + R x_box``. A row
+            that is not a proper rotation (``R^T R = I`` to :data:`ROTATION_TOLERANCE`, ``det R > 0``) is
+            dropped like a NaN row.
+        box_half_extents: Half side lengths along the box axes [m], shape (M, 3).
     """
 
     sphere_centers: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
@@ -57,6 +92,9 @@ class Obstacles:
     capsule_B: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
     capsule_radii: FloatArray = field(default_factory=lambda: np.zeros(0))
     timestamp: float | None = None
+    box_centers: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
+    box_rotations: FloatArray = field(default_factory=lambda: np.zeros((0, 3, 3)))
+    box_half_extents: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -78,6 +116,12 @@ class Obstacles:
         set_(self, "capsule_B", _rows(self.capsule_B, 3, "capsule_B"))
         set_(self, "capsule_radii", _rows(self.capsule_radii, None, "capsule_radii"))
         k = self.capsule_A.shape[0]
+        set_(self, "box_centers", _rows(self.box_centers, 3, "box_centers"))
+        set_(self, "box_rotations", _rotations(self.box_rotations))
+        set_(self, "box_half_extents", _rows(self.box_half_extents, 3, "box_half_extents"))
+        _same(
+            "box", self.box_centers.shape[0], box_rotations=self.box_rotations, box_half_extents=self.box_half_extents
+        )
         _same("sphere", n, sphere_radii=self.sphere_radii, sphere_velocities=self.sphere_velocities)
         _same("plane", p, plane_normals=self.plane_normals, plane_influence=self.plane_influence)
         _same("capsule", k, capsule_B=self.capsule_B, capsule_radii=self.capsule_radii)
@@ -96,10 +140,14 @@ class Obstacles:
         capsule_B: FloatArray,
         capsule_radii: FloatArray,
         timestamp: float | None,
+        box_centers: FloatArray | None = None,
+        box_rotations: FloatArray | None = None,
+        box_half_extents: FloatArray | None = None,
     ) -> Obstacles:
         """Build without validation, for internal producers whose arrays are float64 with consistent shapes.
 
-        Perception makes one of these per control tick; validation would cost ~14 us of the tick.
+        Perception makes one of these per control tick; validation would cost ~14 us of the tick. Boxes left
+        out (``None``) mean no boxes (shared read-only empty arrays).
         """
         obj = object.__new__(cls)
         set_ = object.__setattr__
@@ -113,6 +161,9 @@ class Obstacles:
         set_(obj, "capsule_B", capsule_B)
         set_(obj, "capsule_radii", capsule_radii)
         set_(obj, "timestamp", timestamp)
+        set_(obj, "box_centers", _NO_ROWS3 if box_centers is None else box_centers)
+        set_(obj, "box_rotations", _NO_ROWS33 if box_rotations is None else box_rotations)
+        set_(obj, "box_half_extents", _NO_ROWS3 if box_half_extents is None else box_half_extents)
         return obj
 
     @classmethod
@@ -138,6 +189,16 @@ class Obstacles:
             sphere_velocities=None if velocities is None else _rows(velocities, 3, "sphere_velocities"),
         )
 
+    def with_boxes(self, centers: ArrayLike, rotations: ArrayLike, half_extents: ArrayLike) -> Obstacles:
+        """A copy with the box set replaced (centres [m] (M, 3), world-from-box rotations (M, 3, 3), half extents
+        [m] (M, 3))."""
+        return replace(
+            self,
+            box_centers=_rows(centers, 3, "box_centers"),
+            box_rotations=_rotations(rotations),
+            box_half_extents=_rows(half_extents, 3, "box_half_extents"),
+        )
+
     # -- properties -----------------------------------------------------------------------------
     @property
     def n_spheres(self) -> int:
@@ -152,15 +213,20 @@ class Obstacles:
         return int(self.capsule_A.shape[0])
 
     @property
+    def n_boxes(self) -> int:
+        return int(self.box_centers.shape[0])
+
+    @property
     def count(self) -> int:
-        """Total number of obstacle rows (spheres + planes + capsules)."""
-        return self.n_spheres + self.n_planes + self.n_capsules
+        """Total number of obstacle rows (spheres + planes + capsules + boxes)."""
+        return self.n_spheres + self.n_planes + self.n_capsules + self.n_boxes
 
     def sanitized(self) -> tuple[Obstacles, int]:
         """Drop every row with a non-finite value or a negative radius; return (clean copy, dropped count).
 
         Plane normals are re-normalised; a plane with a (near) zero normal is dropped. A NaN plane
-        influence is kept (it means "use rho").
+        influence is kept (it means "use rho"). A box with a negative half extent or a rotation that is not
+        proper (:func:`proper_rotations`) is dropped.
         """
         assert self.sphere_velocities is not None  # set by __post_init__
         s_ok = (
@@ -185,7 +251,13 @@ class Obstacles:
             & np.isfinite(self.capsule_radii)
             & (self.capsule_radii >= 0.0)
         )
-        dropped = int((~s_ok).sum() + (~p_ok).sum() + (~c_ok).sum())
+        b_ok = (
+            np.isfinite(self.box_centers).all(axis=1)
+            & np.isfinite(self.box_half_extents).all(axis=1)
+            & (self.box_half_extents >= 0.0).all(axis=1)
+            & proper_rotations(self.box_rotations)
+        )
+        dropped = int((~s_ok).sum() + (~p_ok).sum() + (~c_ok).sum() + (~b_ok).sum())
         if dropped == 0 and np.allclose(nrm, 1.0):
             return self, 0
         assert self.sphere_velocities is not None
@@ -200,6 +272,9 @@ class Obstacles:
             capsule_B=self.capsule_B[c_ok],
             capsule_radii=self.capsule_radii[c_ok],
             timestamp=self.timestamp,
+            box_centers=self.box_centers[b_ok],
+            box_rotations=self.box_rotations[b_ok],
+            box_half_extents=self.box_half_extents[b_ok],
         )
         return clean, dropped
 

@@ -3,8 +3,12 @@
 :meth:`ObstacleScene.truth` gives every body (detected or not) for the simulator's mocap bodies and for
 the true clearance; :meth:`ObstacleScene.perceived` gives what the controller sees through a
 :class:`~pliant.perception.sensor.Perception`. Slot order is fixed: sphere rows are the sphere tracks in the
-order given, then the human's spheres; capsule rows are the capsule tracks in order. In ``perceived`` the
-undetected rows are left out, and the remaining rows keep their relative order.
+order given, then the human's spheres; capsule rows are the capsule tracks in order, box rows the box tracks in
+order. In ``perceived`` the undetected rows are left out, and the remaining rows keep their relative order.
+
+Besides the rows of each shape, the scene numbers its obstacles in one *column* order: the tracks in the order
+given (every shape), then the human's spheres (:attr:`ObstacleScene.obstacle_names`, :attr:`ObstacleScene.columns`).
+It is the order of the true-clearance recorder's ``obstacle_clearance`` columns.
 """
 
 from __future__ import annotations
@@ -27,15 +31,21 @@ from pliant.perception.sensor import Perception, PerceptionModel
 
 @dataclass(frozen=True)
 class ObstacleTrack:
-    """One scripted obstacle: a sphere, or a capsule translating rigidly with its centre.
+    """One scripted obstacle: a sphere, a capsule or an oriented box translating rigidly with its motion.
+
+    The motion moves a point; the shape's centre is that point plus ``offset``. Motions translate, never rotate:
+    a capsule's axis and a box's orientation are the same at every instant.
 
     Attributes:
         name: Unique name of the track.
-        motion: Trajectory of the centre.
-        radius: Radius [m] (≥ 0).
+        motion: Trajectory of the motion point.
+        radius: Radius [m] (≥ 0) of a sphere or a capsule (unused for a box: 0).
         detected: Whether the perception sees it (False: it exists physically, the controller never sees it).
         region: ISO/TS 15066 body region if the body stands for a human part, else None.
-        segment: For a capsule, the vector from endpoint A to endpoint B [m], (3,); None for a sphere.
+        segment: For a capsule, the vector from endpoint A to endpoint B [m], (3,); None otherwise.
+        half_extents: For a box, half side lengths along its axes [m], (3,), all > 0; None otherwise.
+        rotation: For a box, world-from-box rotation matrix (3, 3) (None: the identity).
+        offset: Shape centre (capsule mid point, box centre) minus motion point [m], (3,) (None: zero).
     """
 
     name: str
@@ -44,6 +54,9 @@ class ObstacleTrack:
     detected: bool = True
     region: BodyRegion | None = None
     segment: FloatArray | None = None
+    half_extents: FloatArray | None = None
+    rotation: FloatArray | None = None
+    offset: FloatArray | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -61,10 +74,35 @@ class ObstacleTrack:
             set_(self, "region", BodyRegion.parse(self.region))
         if self.segment is not None:
             set_(self, "segment", as_array(self.segment, (3,), "segment"))
+        if self.half_extents is not None:
+            if self.segment is not None:
+                raise ConfigError(f"track {self.name!r}: expected a segment (capsule) or half_extents (box), not both")
+            half = as_array(self.half_extents, (3,), "half_extents")
+            if not np.all(half > 0.0):
+                raise ConfigError(f"half_extents of {self.name!r}: expected 3 values > 0 m, got {half}")
+            set_(self, "half_extents", half)
+            rot = np.eye(3) if self.rotation is None else as_array(self.rotation, (3, 3), "rotation")
+            if np.abs(rot.T @ rot - np.eye(3)).max() > 1e-9 or np.linalg.det(rot) < 0.0:
+                raise ConfigError(f"rotation of {self.name!r}: expected a proper rotation matrix (R^T R = I, det +1)")
+            set_(self, "rotation", rot)
+        elif self.rotation is not None:
+            raise ConfigError(f"rotation of {self.name!r}: only a box (half_extents) has an orientation")
+        set_(self, "offset", np.zeros(3) if self.offset is None else as_array(self.offset, (3,), "offset"))
+
+    @property
+    def shape(self) -> str:
+        """``"sphere"``, ``"capsule"`` or ``"box"``."""
+        if self.segment is not None:
+            return "capsule"
+        return "box" if self.half_extents is not None else "sphere"
 
     @property
     def is_capsule(self) -> bool:
         return self.segment is not None
+
+    @property
+    def is_box(self) -> bool:
+        return self.half_extents is not None
 
 
 class ObstacleScene:
@@ -106,14 +144,16 @@ class ObstacleScene:
             raise ConfigError(f"tracks: expected unique names, got {names}")
         self.tracks = tracks
         self.human = human
-        self._spheres = tuple(tr for tr in tracks if not tr.is_capsule)
+        self._spheres = tuple(tr for tr in tracks if tr.shape == "sphere")
         self._capsules = tuple(tr for tr in tracks if tr.is_capsule)
+        self._boxes = tuple(tr for tr in tracks if tr.is_box)
         n_tr = len(self._spheres)
         n_h = human.n_spheres if human is not None else 0
         self.sphere_names: tuple[str, ...] = tuple(tr.name for tr in self._spheres) + tuple(
             f"human/{n}" for n in (human.names if human is not None else ())
         )
         self.capsule_names: tuple[str, ...] = tuple(tr.name for tr in self._capsules)
+        self.box_names: tuple[str, ...] = tuple(tr.name for tr in self._boxes)
         self.sphere_regions: tuple[BodyRegion | None, ...] = tuple(tr.region for tr in self._spheres) + (
             human.regions if human is not None else ()
         )
@@ -125,11 +165,30 @@ class ObstacleScene:
             human_seen[human.names.index(name)] = False
         self.detected_spheres = np.array([tr.detected for tr in self._spheres] + human_seen, dtype=bool)
         self.detected_capsules = np.array([tr.detected for tr in self._capsules], dtype=bool)
+        self.detected_boxes = np.array([tr.detected for tr in self._boxes], dtype=bool)
+        rows = {"sphere": 0, "capsule": 0, "box": 0}
+        columns: list[tuple[str, int]] = []
+        for tr in tracks:
+            columns.append((tr.shape, rows[tr.shape]))
+            rows[tr.shape] += 1
+        columns += [("sphere", n_tr + i) for i in range(n_h)]
+        #: Per obstacle column (tracks in the order given, then the human's spheres): (shape, truth row).
+        self.columns: tuple[tuple[str, int], ...] = tuple(columns)
+        names_of = {"sphere": self.sphere_names, "capsule": self.capsule_names, "box": self.box_names}
+        seen_of = {"sphere": self.detected_spheres, "capsule": self.detected_capsules, "box": self.detected_boxes}
+        #: Obstacle names in column order.
+        self.obstacle_names: tuple[str, ...] = tuple(names_of[k][i] for k, i in columns)
+        #: Whether the perception sees each obstacle, in column order.
+        self.obstacle_detected: tuple[bool, ...] = tuple(bool(seen_of[k][i]) for k, i in columns)
         self._radii = np.concatenate(
             [np.array([tr.radius for tr in self._spheres]), human.radii if human is not None else np.zeros(0)]
         )
         self._cradii = np.array([tr.radius for tr in self._capsules])
         self._segments = np.array([tr.segment for tr in self._capsules]).reshape(-1, 3)
+        self._cap_offsets = np.array([tr.offset for tr in self._capsules]).reshape(-1, 3)
+        self._box_offsets = np.array([tr.offset for tr in self._boxes]).reshape(-1, 3)
+        self._box_rot = np.array([tr.rotation for tr in self._boxes]).reshape(-1, 3, 3)
+        self._box_half = np.array([tr.half_extents for tr in self._boxes]).reshape(-1, 3)
         self._n_tr = n_tr
         self._human_floor = float(human_floor)
         if not math.isfinite(self._human_floor):
@@ -142,7 +201,9 @@ class ObstacleScene:
                 raise ConfigError(f"workbench_height: expected a finite height [m], got {workbench_height!r}")
             self._plane = Obstacles.workbench(h, workbench_influence)
         self.perception_model = perception if perception is not None else PerceptionModel()
-        self.perception = Perception(self.perception_model, self.detected_spheres, self.detected_capsules)
+        self.perception = Perception(
+            self.perception_model, self.detected_spheres, self.detected_capsules, self.detected_boxes
+        )
 
     # -- evaluation -----------------------------------------------------------------------------
     def truth(self, t: float) -> Obstacles:
@@ -162,20 +223,28 @@ class ObstacleScene:
         mid = np.empty((k, 3))
         for i, tr in enumerate(self._capsules):
             mid[i] = tr.motion.state(t)[0]
+        mid += self._cap_offsets
         half = 0.5 * self._segments
+        box_c = np.empty((len(self._boxes), 3))
+        for i, tr in enumerate(self._boxes):
+            box_c[i] = tr.motion.state(t)[0]
+        box_c += self._box_offsets
         pl = self._plane
         assert pl.plane_influence is not None
         return Obstacles.trusted(
-            centers,
-            self._radii,
-            vel,
-            pl.plane_points,
-            pl.plane_normals,
-            pl.plane_influence,
-            mid - half,
-            mid + half,
-            self._cradii,
-            float(t),
+            sphere_centers=centers,
+            sphere_radii=self._radii,
+            sphere_velocities=vel,
+            plane_points=pl.plane_points,
+            plane_normals=pl.plane_normals,
+            plane_influence=pl.plane_influence,
+            capsule_A=mid - half,
+            capsule_B=mid + half,
+            capsule_radii=self._cradii,
+            box_centers=box_c,
+            box_rotations=self._box_rot,
+            box_half_extents=self._box_half,
+            timestamp=float(t),
         )
 
     def perceived(self, t: float, truth: Obstacles | None = None) -> Obstacles:

@@ -1,7 +1,8 @@
 """What the controller sees of the obstacles: sampling rate, latency, noise, dropouts, undetected bodies.
 
 A :class:`Perception` is called once per control tick with the *true* obstacles. It samples them at the
-sensor rate, adds Gaussian noise to every sphere centre and capsule endpoint, drops whole frames at random
+sensor rate, adds Gaussian noise to every sphere centre, capsule endpoint and box centre (a box's orientation
+and extents, like every radius, are passed as they are), drops whole frames at random
 or inside blackout windows, and delivers each kept frame ``latency`` seconds after it was taken. Between
 deliveries the last delivered frame is held, and its ``timestamp`` is the time it was *taken*, so the
 controller can measure staleness (docs/safety.md §3, catalogue #15-17). Undetected rows are removed from every frame.
@@ -34,7 +35,8 @@ class PerceptionModel:
         rate: Sampling rate [Hz] (> 0); 1000 = every tick of a 1 kHz loop. Samples are taken at the first
             tick at or after each instant ``k / rate``.
         latency: Delay between taking a sample and delivering it [s] (≥ 0).
-        noise_std: Std of the Gaussian noise on each coordinate of each centre and endpoint [m] (≥ 0).
+        noise_std: Std of the Gaussian noise on each coordinate of each centre and endpoint [m] (≥ 0): sphere
+            centres, capsule endpoints, box centres.
         dropout: Probability that a frame is lost [-], in [0, 1].
         blackouts: Windows ``(start, end)`` [s] in which every frame is lost (start < end).
         seed: Seed of the noise and dropout generator (same seed, same output).
@@ -99,6 +101,9 @@ class _Frame(NamedTuple):
     A: FloatArray
     B: FloatArray
     capsule_radii: FloatArray
+    box_centers: FloatArray
+    box_rotations: FloatArray
+    box_half_extents: FloatArray
 
 
 def _mask(mask: ArrayLike | None, n: int, name: str) -> BoolArray:
@@ -117,6 +122,7 @@ class Perception:
         model: Sensor parameters.
         detected_spheres: Boolean mask (N,) of the sphere rows the sensor can see (None: all).
         detected_capsules: Boolean mask (K,) of the capsule rows it can see (None: all).
+        detected_boxes: Boolean mask (M,) of the box rows it can see (None: all).
 
     Before the first frame has been delivered (t < t0 + latency), the first frame (taken at the first call,
     t0) is returned: the scene is assumed to have been at rest before the run starts.
@@ -127,32 +133,40 @@ class Perception:
         model: PerceptionModel,
         detected_spheres: ArrayLike | None = None,
         detected_capsules: ArrayLike | None = None,
+        detected_boxes: ArrayLike | None = None,
     ) -> None:
         if not isinstance(model, PerceptionModel):
             raise ConfigError(f"model: expected a PerceptionModel, got {type(model).__name__}")
         self.model = model
         self._det_s_in = detected_spheres
         self._det_c_in = detected_capsules
+        self._det_b_in = detected_boxes
         self.reset()
 
     def reset(self) -> None:
         """Forget every frame and restart the random generator from the seed."""
         self._rng = np.random.default_rng(self.model.seed)
+        # Box centres draw from a stream of their own: adding a box changes no sphere or capsule value.
+        self._rng_box = np.random.default_rng((self.model.seed, 1))
         self._last_k = -(2**62)
         self._last_t = -math.inf
         self._queue: deque[_Frame] = deque()
         self._held: Obstacles | None = None
         self._det_s: BoolArray = np.zeros(0, dtype=bool)
         self._det_c: BoolArray = np.zeros(0, dtype=bool)
+        self._det_b: BoolArray = np.zeros(0, dtype=bool)
         self._started = False
         self._all_detected = True
         self.frames_taken = 0
         self.frames_dropped = 0
 
-    def _frame(self, t: float, truth: Obstacles, noise: FloatArray | None) -> _Frame:
+    def _frame(
+        self, t: float, truth: Obstacles, noise: FloatArray | None, box_noise: FloatArray | None = None
+    ) -> _Frame:
         vel = truth.sphere_velocities
         assert vel is not None  # Obstacles fills zeros
-        s, c = self._det_s, self._det_c
+        s, c, k = self._det_s, self._det_c, self._det_b
+        bc, brot, bhalf = truth.box_centers, truth.box_rotations, truth.box_half_extents
         if self._all_detected:  # no copy needed: Obstacles arrays are never written to
             centers, a, b, radii, cradii = (
                 truth.sphere_centers,
@@ -164,12 +178,15 @@ class Perception:
         else:
             centers, a, b = truth.sphere_centers[s], truth.capsule_A[c], truth.capsule_B[c]
             radii, cradii, vel = truth.sphere_radii[s], truth.capsule_radii[c], vel[s]
-        if noise is not None:
+            bc, brot, bhalf = bc[k], brot[k], bhalf[k]
+        if noise is not None:  # rows: sphere centres, capsule endpoints A, then B
             ns, nc = centers.shape[0], a.shape[0]
             centers = centers + noise[:ns]
             a = a + noise[ns : ns + nc]
             b = b + noise[ns + nc :]
-        return _Frame(t, centers, radii, vel, a, b, cradii)
+        if box_noise is not None:
+            bc = bc + box_noise
+        return _Frame(t, centers, radii, vel, a, b, cradii, bc, brot, bhalf)
 
     def _take(self, t: float, truth: Obstacles) -> _Frame | None:
         """Sample the truth at ``t``; None when the frame is lost."""
@@ -178,11 +195,13 @@ class Perception:
         # Noise is drawn for every frame, kept or not, so the noise stream does not depend on the drops.
         rows = int(self._det_s.sum()) + 2 * int(self._det_c.sum())
         noise = self._rng.standard_normal((rows, 3)) * m.noise_std if m.noise_std > 0.0 else None
+        n_box = int(self._det_b.sum())
+        box_noise = self._rng_box.standard_normal((n_box, 3)) * m.noise_std if m.noise_std > 0.0 and n_box else None
         lost = m.dropout > 0.0 and self._rng.random() < m.dropout
         if lost or m.in_blackout(t):
             self.frames_dropped += 1
             return None
-        return self._frame(t, truth, noise)
+        return self._frame(t, truth, noise, box_noise)
 
     def step(self, t: float, truth: Obstacles) -> Obstacles:
         """Feed the truth at time ``t`` [s]; return the obstacles the controller sees now.
@@ -199,11 +218,17 @@ class Perception:
             self._started = True
             self._det_s = _mask(self._det_s_in, truth.n_spheres, "detected_spheres")
             self._det_c = _mask(self._det_c_in, truth.n_capsules, "detected_capsules")
-            self._all_detected = bool(self._det_s.all() and self._det_c.all())
-        elif truth.n_spheres != self._det_s.shape[0] or truth.n_capsules != self._det_c.shape[0]:
+            self._det_b = _mask(self._det_b_in, truth.box_centers.shape[0], "detected_boxes")
+            self._all_detected = bool(self._det_s.all() and self._det_c.all() and self._det_b.all())
+        elif (
+            truth.n_spheres != self._det_s.shape[0]
+            or truth.n_capsules != self._det_c.shape[0]
+            or truth.box_centers.shape[0] != self._det_b.shape[0]
+        ):
             raise ConfigError(
-                f"truth: expected a fixed slot layout of {self._det_s.shape[0]} spheres and "
-                f"{self._det_c.shape[0]} capsules, got {truth.n_spheres} and {truth.n_capsules}"
+                f"truth: expected a fixed slot layout of {self._det_s.shape[0]} spheres, "
+                f"{self._det_c.shape[0]} capsules and {self._det_b.shape[0]} boxes, got {truth.n_spheres}, "
+                f"{truth.n_capsules} and {truth.box_centers.shape[0]}"
             )
         m = self.model
         k = math.floor(t * m.rate + _EPS_T)
@@ -223,16 +248,19 @@ class Perception:
         if due is not None:
             assert truth.plane_influence is not None
             self._held = Obstacles.trusted(
-                due.centers,
-                due.radii,
-                due.velocities,
-                truth.plane_points,
-                truth.plane_normals,
-                truth.plane_influence,
-                due.A,
-                due.B,
-                due.capsule_radii,
-                due.t,
+                sphere_centers=due.centers,
+                sphere_radii=due.radii,
+                sphere_velocities=due.velocities,
+                plane_points=truth.plane_points,
+                plane_normals=truth.plane_normals,
+                plane_influence=truth.plane_influence,
+                capsule_A=due.A,
+                capsule_B=due.B,
+                capsule_radii=due.capsule_radii,
+                box_centers=due.box_centers,
+                box_rotations=due.box_rotations,
+                box_half_extents=due.box_half_extents,
+                timestamp=due.t,
             )
         assert self._held is not None
         return self._held

@@ -14,12 +14,14 @@ from pliant.control.controller import Controller, MovingGoal
 from pliant.dmp.demonstration import Demonstration
 from pliant.dmp.virtual import VirtualDMP
 from pliant.errors import ConfigError, PliantError, ScenarioError
+from pliant.geometry.quaternion import quat_normalize, quat_to_rotmat, rotmat_to_quat
 from pliant.perception.human import HumanWorker
 from pliant.perception.motion import Conveyor, Motion, Sinusoid, Static, Waypoints
 from pliant.perception.scene import ObstacleScene, ObstacleTrack
 from pliant.robot.model import RobotModel
-from pliant.scenarios.config import ConveyorConfig, MotionConfig, ScenarioConfig
-from pliant.sim.cell import SimCell, SimModel, SphereBody, build_cell
+from pliant.scenarios.config import ConveyorConfig, MotionConfig, ObstacleConfig, ScenarioConfig
+from pliant.scenarios.furniture import scenario_furniture
+from pliant.sim.cell import BoxBody, CapsuleBody, SimCell, SimModel, SphereBody, build_cell
 from pliant.sim.ground_truth import GroundTruth, PhysicalBody
 from pliant.sim.plant import MuJoCoPlant
 from pliant.sim.scene import PlantOptions
@@ -52,6 +54,43 @@ def make_motion(cfg: MotionConfig) -> Motion:
     if cfg.park_after is not None:
         motion = motion.parked(cfg.park_after, np.array(cfg.park_to), cfg.park_duration)
     return motion
+
+
+def rpy_rotation(rpy: FloatArray) -> FloatArray:
+    """World-from-body rotation ``Rz(yaw) Ry(pitch) Rx(roll)`` of roll, pitch, yaw [rad] about the world axes."""
+    r, p, y = (float(x) for x in rpy)
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    return rz @ ry @ rx
+
+
+def make_track(cfg: ObstacleConfig) -> ObstacleTrack:
+    """The :class:`ObstacleTrack` an obstacle config describes (sphere, capsule or box around its motion)."""
+    region = BodyRegion.parse(cfg.region) if cfg.region is not None else None
+    motion = make_motion(cfg.motion)
+    if cfg.shape == "capsule":
+        assert cfg.radius is not None
+        if cfg.endpoints is not None:
+            a, b = (np.array(e, dtype=float) for e in cfg.endpoints)
+            segment, offset = b - a, 0.5 * (a + b)
+        else:
+            assert cfg.axis is not None and cfg.length is not None
+            u = np.array(cfg.axis, dtype=float)
+            segment, offset = cfg.length * u / np.linalg.norm(u), np.zeros(3)
+        return ObstacleTrack(cfg.name, motion, cfg.radius, cfg.detected, region, segment=segment, offset=offset)
+    if cfg.shape == "box":
+        assert cfg.size is not None
+        if cfg.quat is not None:
+            rot = quat_to_rotmat(quat_normalize(np.array(cfg.quat, dtype=float)))
+        else:
+            rot = rpy_rotation(np.array(cfg.rpy if cfg.rpy is not None else [0.0, 0.0, 0.0], dtype=float))
+        return ObstacleTrack(
+            cfg.name, motion, 0.0, cfg.detected, region, half_extents=np.array(cfg.size) / 2.0, rotation=rot
+        )
+    assert cfg.radius is not None
+    return ObstacleTrack(cfg.name, motion, cfg.radius, cfg.detected, region)
 
 
 def conveyor_goal(conv: ConveyorConfig, slot: int) -> MovingGoal:
@@ -133,16 +172,7 @@ def _build(cfg: ScenarioConfig) -> ScenarioSetup:
         dt=cfg.plant.control_dt,
         goals=goals,  # type: ignore[arg-type]
     )
-    tracks = [
-        ObstacleTrack(
-            o.name,
-            make_motion(o.motion),
-            o.radius,
-            detected=o.detected,
-            region=BodyRegion.parse(o.region) if o.region is not None else None,
-        )
-        for o in cfg.obstacles
-    ]
+    tracks = [make_track(o) for o in cfg.obstacles]
     human: HumanWorker | None = cfg.human.to_params() if cfg.human is not None else None
     scene = ObstacleScene(
         tracks,
@@ -172,12 +202,34 @@ def _build(cfg: ScenarioConfig) -> ScenarioSetup:
         for slot, name in enumerate(scene.sphere_names)
     ]
     boxes = {"chassis": np.array(cfg.conveyor.size) / 2.0} if cfg.conveyor is not None else None
-    cell = build_cell(spheres, options, boxes)
+    capsules = [CapsuleBody(tr.name, tr.radius, _vec3(tr.segment), tr.detected) for tr in scene.tracks if tr.is_capsule]
+    solids = [
+        BoxBody(tr.name, _vec3(tr.half_extents), _quat(tr.rotation), tr.detected) for tr in scene.tracks if tr.is_box
+    ]
+    cell = build_cell(
+        spheres,
+        options,
+        boxes,
+        furniture=scenario_furniture(cfg),
+        capsules=capsules,
+        solids=solids,
+        columns=scene.columns,
+    )
     try:
         plant = cell.make_plant(p.control_dt, np.array(cfg.start_q))
     except ConfigError as exc:
         raise ScenarioError(f"scenario {cfg.name!r}: plant.{exc}") from exc
     return ScenarioSetup(cfg, robot, demos, controller, scene, cell, plant)
+
+
+def _vec3(v: FloatArray | None) -> tuple[float, float, float]:
+    assert v is not None
+    return float(v[0]), float(v[1]), float(v[2])
+
+
+def _quat(rot: FloatArray | None) -> tuple[float, float, float, float]:
+    q = rotmat_to_quat(np.eye(3) if rot is None else rot)
+    return float(q[0]), float(q[1]), float(q[2]), float(q[3])
 
 
 def _physical_region(name: str, region: BodyRegion | None) -> BodyRegion:

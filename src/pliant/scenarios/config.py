@@ -14,12 +14,14 @@ is an error that lists the allowed keys.
 from __future__ import annotations
 
 import copy
+import math
 from importlib import resources
 from pathlib import Path
 from typing import TYPE_CHECKING, Annotated, Any, ClassVar, Generic, Literal, TypeVar
 
 import yaml
 from pydantic import Field, ValidationError, model_validator
+from pydantic_core import PydanticCustomError
 
 from pliant.avoidance.params import AvoidanceParams
 from pliant.control.params import ControllerParams, SafetyParams
@@ -49,7 +51,7 @@ class _HumanExtra(ParamsSection):
 
     EXTRA: ClassVar[tuple[str, ...]] = ("floor", "detected", "undetected", "physical")
     floor: float = Field(0.0, description="height of the floor the worker stands on [m] (bench top is 0)")
-    detected: bool = True
+    detected: bool = Field(True, description="the perception sees the worker (false: every sphere is missed)")
     undetected: list[str] = Field(default_factory=list, description="spheres the perception misses")
     physical: list[str] = Field(default_factory=list, description="spheres that are physical spring bodies")
 
@@ -76,45 +78,76 @@ else:
     HumanConfig = params_section(HumanWorker, base=_HumanExtra)
 
 
+#: The keys each motion type takes (besides ``type`` and the parking keys of :data:`PARK_KEYS`).
+MOTION_KEYS: dict[str, tuple[str, ...]] = {
+    "static": ("position",),
+    "sinusoid": ("a", "b", "frequency", "phase"),
+    "centered": ("center", "amplitude", "direction", "frequency"),
+    "waypoints": ("times", "points"),
+    "conveyor": ("position", "velocity", "t_start", "t_stop"),
+}
+#: Keys every motion type takes: leave the scene after ``park_after``.
+PARK_KEYS: tuple[str, ...] = ("park_after", "park_to", "park_duration")
+#: The keys of :data:`MOTION_KEYS` a motion type cannot do without.
+_MOTION_NEEDS: dict[str, tuple[str, ...]] = {
+    "static": ("position",),
+    "sinusoid": ("a", "b", "frequency"),
+    "centered": ("center", "direction", "amplitude", "frequency"),
+    "waypoints": ("times", "points"),
+    "conveyor": ("position", "velocity"),
+}
+
+
 class MotionConfig(_Strict):
-    """An obstacle trajectory. ``type`` picks which fields apply.
+    """An obstacle trajectory. ``type`` picks which keys apply; any other key is an error.
 
     - static: ``position``
     - sinusoid: ``a``, ``b`` (starts at a, reaches b at 1/(2f)), ``frequency`` [Hz], ``phase`` [rad]
     - centered: ``center`` P, ``amplitude`` a, ``direction`` u, ``frequency``: c(t) = P - a u cos(2 pi f t)
     - waypoints: ``times`` [s], ``points`` [m] (min-jerk between, at rest at each)
     - conveyor: ``position`` (start), ``velocity`` [m/s], ``t_start``, ``t_stop`` [s]
-    Optional ``park_after`` [s] / ``park_to`` [m] / ``park_duration`` [s]: leave the scene.
+    Every type: optional ``park_after`` [s] / ``park_to`` [m] / ``park_duration`` [s]: leave the scene.
     """
 
-    type: Literal["static", "sinusoid", "centered", "waypoints", "conveyor"]
-    position: Vec3 | None = None
-    a: Vec3 | None = None
-    b: Vec3 | None = None
-    center: Vec3 | None = None
-    direction: Vec3 | None = None
-    amplitude: float | None = None
-    frequency: float | None = None
-    phase: float = 0.0
-    times: list[float] | None = None
-    points: list[Vec3] | None = None
-    velocity: Vec3 | None = None
-    t_start: float = 0.0
-    t_stop: float = float("inf")
-    park_after: float | None = None
-    park_to: Vec3 | None = None
-    park_duration: float = 0.0
+    type: Literal["static", "sinusoid", "centered", "waypoints", "conveyor"] = Field(
+        description="static | sinusoid | centered | waypoints | conveyor"
+    )
+    position: Vec3 | None = Field(None, description="static: the centre; conveyor: the centre at t_start [m]")
+    a: Vec3 | None = Field(None, description="sinusoid: the centre at t = 0 (phase 0) [m]")
+    b: Vec3 | None = Field(None, description="sinusoid: the centre half a period later [m]")
+    center: Vec3 | None = Field(None, description="centered: the middle P of the oscillation [m]")
+    direction: Vec3 | None = Field(None, description="centered: the direction u of the oscillation (normalised) [-]")
+    amplitude: float | None = Field(None, description="centered: the amplitude a [m]")
+    frequency: float | None = Field(None, description="sinusoid, centered: the frequency f [Hz]")
+    phase: float = Field(0.0, description="sinusoid: the phase at t = 0 [rad]")
+    times: list[float] | None = Field(None, description="waypoints: increasing times, one per point [s]")
+    points: list[Vec3] | None = Field(None, description="waypoints: the centres, at rest at each [m]")
+    velocity: Vec3 | None = Field(None, description="conveyor: the constant velocity [m/s]")
+    t_start: float = Field(0.0, description="conveyor: start of the motion [s]")
+    t_stop: float = Field(float("inf"), description="conveyor: end of the motion (it stays there) [s]")
+    park_after: float | None = Field(None, description="leave the scene from this time on [s] (with park_to)")
+    park_to: Vec3 | None = Field(None, description="where the obstacle goes when it leaves [m]")
+    park_duration: float = Field(0.0, ge=0.0, description="time to move to park_to (0: a jump) [s]")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _keys_of_type(cls, data: Any) -> Any:
+        """Refuse a key the motion type does not use (``phase`` on a ``centered`` motion), listing its keys."""
+        if isinstance(data, dict) and data.get("type") in MOTION_KEYS:
+            kind = data["type"]
+            allowed = ["type", *MOTION_KEYS[kind], *PARK_KEYS]
+            unused = sorted(str(k) for k in data if k in cls.model_fields and k not in allowed)
+            if unused:
+                raise PydanticCustomError(
+                    "unknown_key",
+                    "motion type {kind} takes no key {quoted}; expected one of {allowed}",
+                    {"key": unused[0], "kind": repr(kind), "quoted": repr(unused[0]), "allowed": allowed},
+                )
+        return data
 
     @model_validator(mode="after")
     def _fields_for_type(self) -> MotionConfig:
-        need = {
-            "static": ("position",),
-            "sinusoid": ("a", "b", "frequency"),
-            "centered": ("center", "direction", "amplitude", "frequency"),
-            "waypoints": ("times", "points"),
-            "conveyor": ("position", "velocity"),
-        }[self.type]
-        missing = [k for k in need if getattr(self, k) is None]
+        missing = [k for k in _MOTION_NEEDS[self.type] if getattr(self, k) is None]
         if missing:
             raise ValueError(f"motion type {self.type!r} needs {missing}")
         if (self.park_after is None) != (self.park_to is None):
@@ -122,29 +155,106 @@ class MotionConfig(_Strict):
         return self
 
 
+#: The keys each obstacle shape takes (besides the common ``name``, ``shape``, ``motion``, ``detected``,
+#: ``physical``, ``region``).
+SHAPE_KEYS: dict[str, tuple[str, ...]] = {
+    "sphere": ("radius",),
+    "capsule": ("radius", "length", "axis", "endpoints"),
+    "box": ("size", "rpy", "quat"),
+}
+_COMMON_OBSTACLE_KEYS = ("name", "shape", "motion", "detected", "physical", "region")
+
+
 class ObstacleConfig(_Strict):
-    """A sphere obstacle: perceived or not, virtual (drawn only) or physical (touches the robot)."""
+    """An obstacle: a sphere, a capsule (a bar, a limb) or an oriented box (a fixture), perceived or not.
+
+    The motion moves the shape's centre (a capsule: the mid point of ``length`` + ``axis``, or the point the
+    ``endpoints`` offsets are taken from; a box: its centre); motions translate, never rotate, so the axis and the
+    orientation are the same in the world and in the moving frame. Each shape takes its own keys only:
+
+    - sphere: ``radius``
+    - capsule: ``radius`` and either ``length`` + ``axis`` or ``endpoints``
+    - box: ``size`` and optionally ``rpy`` or ``quat``
+
+    Only a sphere can be ``physical`` (a contact body on a spring); capsules and boxes are virtual: drawn in the
+    scene and measured by the true clearance, without contact.
+    """
 
     name: str
-    radius: float = Field(gt=0, description="[m]")
-    motion: MotionConfig
-    detected: bool = True
-    physical: bool = False
+    shape: Literal["sphere", "capsule", "box"] = Field("sphere", description="sphere | capsule | box")
+    radius: float | None = Field(None, gt=0, description="sphere, capsule: the radius [m]")
+    length: float | None = Field(None, gt=0, description="capsule: the axis length, centred on the motion [m]")
+    axis: Vec3 | None = Field(None, description="capsule: the axis direction (normalised) in the world [-]")
+    endpoints: Annotated[list[Vec3], Field(min_length=2, max_length=2)] | None = Field(
+        None, description="capsule: the two axis endpoints as offsets from the motion's centre [m]"
+    )
+    size: Vec3 | None = Field(None, description="box: the full side lengths along its axes [m], each > 0")
+    rpy: Vec3 | None = Field(
+        None, description="box: roll, pitch, yaw about the world x, y, z axes (R = Rz Ry Rx) [rad]; default 0"
+    )
+    quat: Annotated[list[float], Field(min_length=4, max_length=4)] | None = Field(
+        None, description="box: the world-from-box orientation as a unit quaternion [w, x, y, z] (instead of rpy)"
+    )
+    motion: MotionConfig = Field(description="the trajectory of the shape's centre")
+    detected: bool = Field(True, description="whether perception sees it (False: only the true clearance does)")
+    physical: bool = Field(False, description="a contact body on a spring (spheres only; needs a region)")
     region: str | None = Field(None, description="ISO/TS 15066 body region (physical bodies need one)")
 
+    @model_validator(mode="before")
+    @classmethod
+    def _keys_of_shape(cls, data: Any) -> Any:
+        """Refuse a key the shape does not use (a ``size`` on a sphere), listing the shape's keys."""
+        if isinstance(data, dict) and data.get("shape", "sphere") in SHAPE_KEYS:
+            shape = data.get("shape", "sphere")
+            allowed = [*_COMMON_OBSTACLE_KEYS, *SHAPE_KEYS[shape]]
+            # a null value is no key (a dumped config re-validates)
+            unused = sorted(
+                str(k) for k, v in data.items() if k in cls.model_fields and k not in allowed and v is not None
+            )
+            if unused:
+                raise PydanticCustomError(
+                    "unknown_key",
+                    "obstacle shape {shape} takes no key {quoted}; expected one of {allowed}",
+                    {"key": unused[0], "quoted": repr(unused[0]), "shape": repr(shape), "allowed": allowed},
+                )
+        return data
+
     @model_validator(mode="after")
-    def _region_for_physical(self) -> ObstacleConfig:
+    def _shape_complete(self) -> ObstacleConfig:
+        who = f"obstacle {self.name!r}"
+        if self.shape != "sphere" and self.physical:
+            raise ValueError(
+                f"{who}: a physical (contact) body must be a sphere; a {self.shape} is virtual only "
+                "(drawn and measured, no contact): remove 'physical'"
+            )
         if self.physical and self.region is None:
-            raise ValueError(f"obstacle {self.name!r}: a physical body needs an ISO/TS 15066 region")
+            raise ValueError(f"{who}: a physical body needs an ISO/TS 15066 region")
+        if self.shape in ("sphere", "capsule") and self.radius is None:
+            raise ValueError(f"{who}: a {self.shape} needs 'radius' [m]")
+        if self.shape == "capsule":
+            by_axis = self.length is not None or self.axis is not None
+            if by_axis == (self.endpoints is not None) or (by_axis and (self.length is None or self.axis is None)):
+                raise ValueError(f"{who}: a capsule needs either 'length' [m] and 'axis', or 'endpoints' (two offsets)")
+            if self.axis is not None and not math.fsum(x * x for x in self.axis) > 1e-24:
+                raise ValueError(f"{who}: 'axis' must be a non-zero direction, got {self.axis}")
+            if self.endpoints is not None and self.endpoints[0] == self.endpoints[1]:
+                raise ValueError(f"{who}: the two 'endpoints' must differ (a capsule of zero length is a sphere)")
+        if self.shape == "box":
+            if self.size is None or not all(x > 0 for x in self.size):
+                raise ValueError(f"{who}: a box needs 'size', three full side lengths > 0 [m], got {self.size}")
+            if self.rpy is not None and self.quat is not None:
+                raise ValueError(f"{who}: give the orientation as 'rpy' or as 'quat', not both")
+            if self.quat is not None and abs(math.sqrt(math.fsum(x * x for x in self.quat)) - 1.0) > 1e-6:
+                raise ValueError(f"{who}: 'quat' must be a unit quaternion [w, x, y, z], got {self.quat}")
         return self
 
 
 class PushConfig(_Strict):
     """An external force at the flange (an unperceived push) over [start, end)."""
 
-    start: float
-    end: float
-    force: Vec3 = Field(description="[N], world frame")
+    start: float = Field(description="the push begins [s]")
+    end: float = Field(description="the push ends (exclusive) [s]")
+    force: Vec3 = Field(description="the force on the flange, world frame [N]")
 
 
 class ConveyorConfig(_Strict):
@@ -159,19 +269,23 @@ class ConveyorConfig(_Strict):
 class GoalConfig(_Strict):
     """Goal of one movement: the demonstrated one, a fixed point, or a conveyor slot (moving)."""
 
-    point: Vec3 | None = None
-    conveyor_slot: int | None = None
+    point: Vec3 | None = Field(None, description="a fixed goal position of the flange [m] (null: the demonstrated one)")
+    conveyor_slot: int | None = Field(None, description="index into conveyor.slots: a goal that rides the belt")
 
 
 class MovementConfig(_Strict):
-    demo: str = Field(description="shipped demonstration file (scenarios/demos/*.npz) or a path")
-    goal: GoalConfig = Field(default_factory=lambda: GoalConfig())
+    """One movement of the task: a demonstration learned as a DMP, and its goal."""
+
+    demo: str = Field(
+        description="a .npz demonstration: next to the scenario file, else a shipped one (scenarios/demos), else a path"
+    )
+    goal: GoalConfig = Field(default_factory=lambda: GoalConfig(), description="the goal of this movement")
 
 
 class VideoConfig(_Strict):
     """Options of ``--video``."""
 
-    camera: str = Field("overview", description="MuJoCo camera name")
+    camera: str = Field("auto", description="MuJoCo camera name, or auto (fitted to the robot and obstacles)")
     fps: int = Field(30, gt=0, description="frames per second [1/s]")
 
 
@@ -200,26 +314,32 @@ ChecksT = TypeVar("ChecksT", bound=Checks)
 class ScenarioConfig(_Strict, Generic[ChecksT]):
     """One simulated experiment; ``checks`` is the scenario's :class:`Checks` model."""
 
-    name: str
-    description: str = ""
-    duration: float = Field(gt=0, description="simulated time [s]")
-    start_q: Annotated[list[float], Field(min_length=7, max_length=7)]
-    plant: PlantConfig = Field(default_factory=lambda: PlantConfig())
-    controller: ControllerConfig = Field(default_factory=lambda: ControllerConfig())
-    dmp: DMPConfig = Field(default_factory=lambda: DMPConfig())
-    avoidance: AvoidanceConfig | None = Field(
-        default_factory=lambda: AvoidanceConfig(), description="null: avoidance off"
+    name: str = Field(description="the scenario's name; a shipped scenario's name selects its checks and report")
+    description: str = Field("", description="one line on what happens")
+    duration: float = Field(gt=0, le=86400.0, allow_inf_nan=False, description="simulated time, at most a day [s]")
+    start_q: Annotated[list[float], Field(min_length=7, max_length=7)] = Field(
+        description="the robot's joint angles at t = 0 [rad]"
     )
-    safety: SafetyConfig = Field(default_factory=lambda: SafetyConfig())
-    task: list[MovementConfig] = Field(min_length=1)
-    obstacles: list[ObstacleConfig] = Field(default_factory=list)
-    human: HumanConfig | None = None
-    perception: PerceptionConfig = Field(default_factory=lambda: PerceptionConfig())
-    pushes: list[PushConfig] = Field(default_factory=list)
-    conveyor: ConveyorConfig | None = None
-    workbench: bool = True
-    checks: ChecksT
-    video: VideoConfig = Field(default_factory=lambda: VideoConfig())
+    plant: PlantConfig = Field(default_factory=lambda: PlantConfig(), description="the simulated plant")
+    controller: ControllerConfig = Field(
+        default_factory=lambda: ControllerConfig(), description="the impedance controller's gains"
+    )
+    dmp: DMPConfig = Field(default_factory=lambda: DMPConfig(), description="the virtual DMP of every movement")
+    avoidance: AvoidanceConfig | None = Field(
+        default_factory=lambda: AvoidanceConfig(), description="the full-body avoidance; null: avoidance off"
+    )
+    safety: SafetyConfig = Field(default_factory=lambda: SafetyConfig(), description="the safety layer's limits")
+    task: list[MovementConfig] = Field(min_length=1, description="the movements, run in order (at least one)")
+    obstacles: list[ObstacleConfig] = Field(default_factory=list, description="the obstacles and their motions")
+    human: HumanConfig | None = Field(None, description="a human worker covered by spheres (null: none)")
+    perception: PerceptionConfig = Field(
+        default_factory=lambda: PerceptionConfig(), description="the obstacle sensor: rate, latency, noise, faults"
+    )
+    pushes: list[PushConfig] = Field(default_factory=list, description="unperceived forces on the flange")
+    conveyor: ConveyorConfig | None = Field(None, description="a chassis on a belt: moving goals (null: none)")
+    workbench: bool = Field(True, description="the workbench plane z = 0: a contact surface and an obstacle")
+    checks: ChecksT = Field(description="the thresholds of the report's checks (see `checks` below)")
+    video: VideoConfig = Field(default_factory=lambda: VideoConfig(), description="options of `pliant run --video`")
 
     @model_validator(mode="before")
     @classmethod
@@ -231,14 +351,33 @@ class ScenarioConfig(_Strict, Generic[ChecksT]):
 
 # -- loading and overrides --------------------------------------------------------------------------
 def config_path(name: str) -> Path:
+    """The shipped YAML file of a registered scenario (``scenarios/configs/<name>.yaml``)."""
     return Path(str(resources.files("pliant.scenarios") / "configs" / f"{name}.yaml"))
 
 
 def load_yaml(path: str | Path) -> dict[str, Any]:
+    """The mapping of a scenario YAML file (not yet validated: see :func:`validate`).
+
+    Raises:
+        ScenarioError: the file is missing, unreadable, not UTF-8 text, not YAML, or not a mapping.
+    """
     path = Path(path)
     if not path.is_file():
-        raise ScenarioError(f"scenario config not found: expected a YAML file at {path}")
-    data = yaml.safe_load(path.read_text())
+        what = "a folder" if path.is_dir() else "nothing"
+        raise ScenarioError(f"scenario file not found: expected a YAML file at {path}, found {what}")
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ScenarioError(f"{path}: cannot read the scenario file ({exc.strerror or exc})") from None
+    except UnicodeDecodeError:
+        raise ScenarioError(f"{path}: expected a UTF-8 YAML text file, got binary data") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ScenarioError(f"{path}: invalid YAML{where}: {problem}") from None
     if not isinstance(data, dict):
         raise ScenarioError(f"{path}: expected a YAML mapping at the top level, got {type(data).__name__}")
     return data
@@ -251,8 +390,15 @@ def apply_overrides(data: dict[str, Any], overrides: list[str] | tuple[str, ...]
         if "=" not in item:
             raise ScenarioError(f"override {item!r}: expected the form key.sub=value")
         key, raw = item.split("=", 1)
-        value = yaml.safe_load(raw)
+        try:
+            value = yaml.safe_load(raw)
+        except yaml.YAMLError as exc:
+            problem = getattr(exc, "problem", None) or "not a YAML value"
+            raise ScenarioError(f"override {item!r}: the value {raw!r} is not valid YAML ({problem})") from None
         parts = key.strip().split(".")
+        if not all(p.strip() for p in parts):
+            raise ScenarioError(f"override {item!r}: expected the form key.sub=value with non-empty keys")
+        parts = [p.strip() for p in parts]
         node: Any = out
         for depth, part in enumerate(parts):
             last = depth == len(parts) - 1

@@ -1,8 +1,14 @@
-"""The scenario registry: one module per paper experiment, each with a YAML config and a report."""
+"""The scenario registry: one module per paper experiment, each with a YAML config and a report; scenario files.
+
+A scenario is a shipped name (``s1_three_spheres``) or the path of a YAML file of the same schema
+(docs/scenarios.md). :func:`load` validates either, :func:`run` runs either; ``run_file`` is the one-call
+route for a file: ``registry.run_file("my_cell.yaml", ["duration=5"], out_dir="runs/my_cell")``.
+"""
 
 from __future__ import annotations
 
 import json
+import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -30,7 +36,9 @@ def module(name: str) -> ModuleType:
     try:
         return _MODULES[name]
     except KeyError:
-        raise ScenarioError(f"unknown scenario {name!r}; expected one of {names()}") from None
+        raise ScenarioError(
+            f"unknown scenario {name!r}; expected one of {names()} or a path to a .yaml scenario file"
+        ) from None
 
 
 def checks_model(name: str) -> type[Checks]:
@@ -45,9 +53,83 @@ def default_config(name: str) -> dict[str, Any]:
     return load_yaml(config_path(name))
 
 
-def load(name: str, overrides: Sequence[str] = ()) -> ScenarioConfig:
-    """The validated config of ``name`` with ``key.sub=value`` overrides applied."""
-    return validate(apply_overrides(default_config(name), list(overrides)), checks_model(name))
+#: Suffixes of a scenario file.
+YAML_SUFFIXES = (".yaml", ".yml")
+
+
+def is_name(spec: str | Path) -> bool:
+    """Whether ``spec`` names a shipped scenario: no ``.yaml``/``.yml`` suffix and no path separator.
+
+    Anything else (``my_cell.yaml``, ``cells/a``, a :class:`~pathlib.Path`) is a path to a scenario file.
+    """
+    if isinstance(spec, Path):
+        return False
+    text = str(spec)
+    return not text.lower().endswith(YAML_SUFFIXES) and "/" not in text and "\\" not in text
+
+
+def config_data(spec: str | Path) -> dict[str, Any]:
+    """The unvalidated mapping of a shipped scenario (by name) or of a scenario file (by path).
+
+    A relative ``task.*.demo`` of a file that exists next to it is made absolute (it wins over a shipped
+    demonstration of the same name), so a scenario folder can carry its own demonstrations.
+    """
+    if is_name(spec):
+        return default_config(str(spec))
+    path = Path(spec)
+    data = load_yaml(path)
+    for movement in data.get("task") or []:
+        demo = movement.get("demo") if isinstance(movement, dict) else None
+        if isinstance(demo, str) and not Path(demo).is_absolute():
+            beside = path.parent / demo
+            if beside.is_file():
+                movement["demo"] = str(beside.resolve())
+    return data
+
+
+def load(spec: str | Path, overrides: Sequence[str] = ()) -> ScenarioConfig:
+    """The validated config of a shipped scenario (``spec`` a name) or a scenario file (a path).
+
+    ``key.sub=value`` overrides are applied first. The ``checks`` model is the registered scenario's whose
+    ``name`` the config carries, else the base :class:`~pliant.scenarios.config.Checks`.
+
+    Raises:
+        ScenarioError: an unknown name, an unreadable or invalid file, a bad override or key.
+    """
+    return validate(apply_overrides(config_data(spec), list(overrides)))
+
+
+def load_file(path: str | Path, overrides: Sequence[str] = ()) -> ScenarioConfig:
+    """The validated config of a scenario file (:func:`load` of a path)."""
+    return load(Path(path), overrides)
+
+
+def report_module(config: ScenarioConfig) -> ModuleType:
+    """The module whose ``report`` checks ``config``: the registered scenario of its name, else :mod:`.user`."""
+    from pliant.scenarios import user
+
+    return _MODULES.get(config.name, user)
+
+
+def check_out_dir(path: str | Path) -> Path:
+    """Create the output folder ``path`` (if needed) and check that files can be written in it.
+
+    Called before a run simulates, so an unusable folder fails at once, not after the simulation.
+
+    Raises:
+        ScenarioError: a file is in the way, or the folder cannot be created or written to.
+    """
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise ScenarioError(f"output folder {out}: expected a folder, found a file in the way")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as exc:
+        reason = exc.strerror or type(exc).__name__
+        raise ScenarioError(f"output folder {out}: cannot write there ({reason})") from None
+    return out
 
 
 @dataclass
@@ -62,7 +144,7 @@ class ScenarioResult:
 
 
 def run(
-    name: str,
+    spec: str | Path,
     overrides: Sequence[str] = (),
     *,
     out_dir: str | Path | None = None,
@@ -71,15 +153,36 @@ def run(
     video: bool = False,
     free: RunLog | None = None,
 ) -> ScenarioResult:
-    """Run a registered scenario; with ``out_dir``, write ``log.h5``, ``report.json``, figures and a video.
+    """Run a shipped scenario (``spec`` a name) or a scenario file (a path); see :func:`run_loaded`."""
+    return run_loaded(
+        load(spec, overrides), out_dir=out_dir, progress=progress, figures=figures, video=video, free=free
+    )
 
-    Scenarios that compare with an obstacle-free run (``NEEDS_FREE_RUN``) make one first, unless ``free``
-    passes one in (variants that differ only in obstacle handling can share it).
+
+def run_file(path: str | Path, overrides: Sequence[str] = (), **options: Any) -> ScenarioResult:
+    """Load, validate and run a scenario file in one call (``options`` as for :func:`run_loaded`)."""
+    return run(Path(path), overrides, **options)
+
+
+def run_loaded(
+    config: ScenarioConfig,
+    *,
+    out_dir: str | Path | None = None,
+    progress: bool = False,
+    figures: bool = True,
+    video: bool = False,
+    free: RunLog | None = None,
+) -> ScenarioResult:
+    """Run a validated config and check it; with ``out_dir``, write ``log.h5``, ``report.json``, figures, a video.
+
+    The report is the registered scenario's of ``config.name`` (:func:`report_module`). Scenarios that
+    compare with an obstacle-free run (``NEEDS_FREE_RUN``) make one first, unless ``free`` passes one in
+    (variants that differ only in obstacle handling can share it). ``out_dir`` is checked before simulating.
     """
     from pliant.scenarios.runner import run_config
 
-    mod = module(name)
-    config = load(name, overrides)
+    mod = report_module(config)
+    out = check_out_dir(out_dir) if out_dir is not None else None
     if mod.NEEDS_FREE_RUN and free is None:
         free_cfg = config.model_copy(update={"obstacles": [], "human": None, "pushes": []})
         free, _ = run_config(free_cfg, progress=progress)
@@ -90,9 +193,7 @@ def run(
     report = mod.report(log, free)
     log.meta["report"] = report
     result = ScenarioResult(log, report, setup, free)
-    if out_dir is not None:
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
+    if out is not None:
         result.files.append(log.save(out / "log.h5"))
         path = out / "report.json"
         path.write_text(json.dumps(report, indent=2, default=float))

@@ -80,8 +80,10 @@ def run_config(config: ScenarioConfig, *, progress: bool = False) -> tuple[RunLo
             "c_sig": float(ctrl.dmps[0].params.c_sig),
             "control_dt": float(ctrl.dt),
         },
-        obstacle_names=list(scene.sphere_names),
-        obstacle_detected=[bool(x) for x in scene.detected_spheres],
+        obstacle_names=list(scene.obstacle_names),  # the columns of obstacle_clearance / _centers / _radii
+        obstacle_detected=list(scene.obstacle_detected),
+        obstacle_shapes=[shape for shape, _ in scene.columns],
+        mocap_bodies=list(setup.ground_truth.mocap_body_names),  # rows of the mocap_pos / mocap_quat channels
         contact_bodies=[pb.name for pb in setup.physical],
         contact_regions=[pb.region.value for pb in setup.physical],
         final_goal=_final_goal(setup, log),

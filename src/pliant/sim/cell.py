@@ -1,7 +1,8 @@
 """The simulated cell of a run: the iiwa14 scene with its obstacle bodies, its ground truth, and the plant.
 
 :func:`build_cell` turns a list of obstacle spheres (virtual: drawn only; physical: a mass on a spring with the
-ISO/TS 15066 body model of a region) and boxes into a compiled MuJoCo scene, the :class:`GroundTruth` that
+ISO/TS 15066 body model of a region), obstacle capsules and oriented boxes (virtual: drawn only, no contact) and
+boxes moved by the world (a chassis) into a compiled MuJoCo scene, the :class:`GroundTruth` that
 moves and measures those bodies, and (through :meth:`SimCell.make_plant`) the plant. Layers above ``sim/``
 build their simulation through here and never touch MuJoCo themselves.
 """
@@ -17,6 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from pliant.body.iso15066 import BodyRegion, effective_mass, stiffness
+from pliant.sim.furniture import Furniture, add_furniture
 from pliant.sim.ground_truth import GroundTruth, PhysicalBody
 from pliant.sim.plant import MuJoCoPlant
 from pliant.sim.scene import PlantOptions, SceneBuilder
@@ -24,9 +26,9 @@ from pliant.sim.scene import PlantOptions, SceneBuilder
 #: The compiled MuJoCo model, for annotations in layers that do not import MuJoCo.
 SimModel: TypeAlias = mujoco.MjModel
 
-#: Colours of virtual spheres: perceived (blue) and undetected (orange), RGBA.
-SEEN_RGBA = (0.2, 0.5, 0.9, 0.45)
-UNSEEN_RGBA = (0.9, 0.6, 0.2, 0.45)
+#: Colours of obstacle bodies: perceived (blue) and undetected (magenta), RGBA; the robot is orange and grey.
+SEEN_RGBA = (0.15, 0.45, 0.95, 0.7)
+UNSEEN_RGBA = (0.9, 0.1, 0.75, 0.7)
 
 
 @dataclass(frozen=True, slots=True)
@@ -47,15 +49,52 @@ class SphereBody:
     detected: bool = True
 
 
+@dataclass(frozen=True, slots=True)
+class CapsuleBody:
+    """One obstacle capsule of the cell (virtual: a mocap body without contact).
+
+    Its mocap body sits at the capsule's mid point; the geom's axis is fixed in the world (obstacle motions
+    translate), from endpoint A to endpoint B.
+
+    Attributes:
+        name: Obstacle name.
+        radius: Radius [m].
+        segment: Endpoint B minus endpoint A [m], (3,), non-zero.
+        detected: Whether perception sees it (its colour).
+    """
+
+    name: str
+    radius: float
+    segment: tuple[float, float, float]
+    detected: bool = True
+
+
+@dataclass(frozen=True, slots=True)
+class BoxBody:
+    """One obstacle box of the cell (virtual: a mocap body without contact) at its centre.
+
+    Attributes:
+        name: Obstacle name.
+        half_extents: Half side lengths along the box axes [m], (3,).
+        quat: World-from-box orientation, unit quaternion [w, x, y, z] (fixed: obstacle motions translate).
+        detected: Whether perception sees it (its colour).
+    """
+
+    name: str
+    half_extents: tuple[float, float, float]
+    quat: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+    detected: bool = True
+
+
 @dataclass(frozen=True)
 class SimCell:
     """A compiled cell.
 
     Attributes:
         model: The MuJoCo model.
-        ground_truth: Places and measures the obstacle bodies (sphere slots in the order given to
-            :func:`build_cell`, then the boxes).
-        mocap_names: Per sphere slot, the mocap body that carries it.
+        ground_truth: Places and measures the obstacle bodies (sphere, capsule and box rows in the orders given
+            to :func:`build_cell`, then the world-moved boxes).
+        mocap_names: Per sphere slot, the mocap body that carries it (a capsule's or box's is named as it is).
         physical: The physical bodies.
         joint_names: The robot's joints in chain order.
     """
@@ -82,13 +121,24 @@ def build_cell(
     spheres: Sequence[SphereBody],
     options: PlantOptions | None = None,
     boxes: Mapping[str, ArrayLike] | None = None,
+    furniture: Furniture | None = None,
+    *,
+    capsules: Sequence[CapsuleBody] = (),
+    solids: Sequence[BoxBody] = (),
+    columns: Sequence[tuple[str, int]] | None = None,
 ) -> SimCell:
-    """Compile the cell: the robot on its workbench, one mocap-driven body per sphere, and the boxes.
+    """Compile the cell: the robot on its workbench, one mocap-driven body per obstacle, and the boxes.
 
     Args:
         spheres: The obstacle spheres, in the slot order of the true obstacles' ``sphere_centers``.
         options: Plant properties (timestep, friction, payload, floor, ...).
-        boxes: Name -> half size (3,) [m] of mocap boxes without contact (e.g. a chassis).
+        boxes: Name -> half size (3,) [m] of mocap boxes without contact that the world moves (e.g. a chassis;
+            no clearance is measured to them).
+        furniture: Drawn-only fixtures (belt, boards, shop floor; :mod:`pliant.sim.furniture`).
+        capsules: The obstacle capsules, in the row order of the true obstacles' ``capsule_A``.
+        solids: The obstacle boxes, in the row order of the true obstacles' ``box_centers``.
+        columns: Order of the ground truth's per-obstacle columns, as (shape, row) pairs (see
+            :class:`~pliant.sim.ground_truth.GroundTruth`); None: spheres, then capsules, then boxes.
 
     Raises:
         ConfigError: A radius, size, body parameter or name is invalid.
@@ -100,20 +150,39 @@ def build_cell(
         body = sphere.name.replace("/", "_")
         if sphere.region is not None:
             region = sphere.region
-            builder.add_compliant_sphere(body, sphere.radius, effective_mass(region), stiffness(region))
+            rgba = SEEN_RGBA if sphere.detected else UNSEEN_RGBA
+            builder.add_compliant_sphere(body, sphere.radius, effective_mass(region), stiffness(region), rgba=rgba)
             mocap.append(body + "_anchor")
             pending.append((slot, body, region))
         else:
             builder.add_virtual_sphere(body, sphere.radius, rgba=SEEN_RGBA if sphere.detected else UNSEEN_RGBA)
             mocap.append(body)
+    for cap in capsules:
+        seg = np.asarray(cap.segment, dtype=float)
+        rgba = SEEN_RGBA if cap.detected else UNSEEN_RGBA
+        builder.add_virtual_capsule(cap.name, cap.radius, 0.5 * float(np.linalg.norm(seg)), rgba, axis=seg)
+    for box in solids:
+        rgba = SEEN_RGBA if box.detected else UNSEEN_RGBA
+        builder.add_virtual_box(box.name, np.asarray(box.half_extents, dtype=float), rgba, quat=box.quat)
     box_names = list(boxes or {})
     for name in box_names:
         builder.add_virtual_box(name, np.asarray((boxes or {})[name], dtype=float))
+    if furniture is not None:
+        add_furniture(builder.spec, furniture)
     model = builder.compile()
     physical = tuple(
         PhysicalBody(slot, body, region, model.body(body).id, model.geom(body + "_geom").id)
         for slot, body, region in pending
     )
     caps = [f"capsule_{c.name}" for c in builder.description.capsules]
-    truth = GroundTruth(model, caps, mocap, physical, box_names)
+    truth = GroundTruth(
+        model,
+        caps,
+        mocap,
+        physical,
+        box_names,
+        obstacle_capsules=[c.name for c in capsules],
+        obstacle_boxes=[b.name for b in solids],
+        columns=columns,
+    )
     return SimCell(model, truth, tuple(mocap), physical, builder.description.joint_names)

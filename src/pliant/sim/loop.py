@@ -39,7 +39,7 @@ class WorldSample:
 
     Attributes:
         seen: What perception delivers to the controller now; ``None``: no new observation this tick.
-        truth: The true obstacles now (sphere rows in the slot order of the ground truth), or ``None``.
+        truth: The true obstacles now (sphere, capsule and box rows in the ground truth's row orders), or ``None``.
         boxes: Positions (B, 3) [m] of the ground truth's boxes (e.g. a chassis on a conveyor), or ``None``.
         push: World-frame force on the flange point (3,) [N], held for the period; ``None``: no push.
     """
@@ -92,7 +92,7 @@ def run_closed_loop(
         sample = world(state.t) if world is not None else empty
         truth = sample.truth if ground_truth is not None else None
         if truth is not None and ground_truth is not None:
-            ground_truth.place(plant, truth.sphere_centers, sample.boxes)
+            ground_truth.place(plant, truth.sphere_centers, sample.boxes, truth)
         push = sample.push if sample.push is not None else _NO_PUSH
         plant.push_flange(push)
         out = controller.step(state, sample.seen)

@@ -31,7 +31,18 @@ from pliant.robot.description import (
 ROBOT_CONTYPE, ROBOT_CONAFFINITY = 1, 2
 OBSTACLE_CONTYPE, OBSTACLE_CONAFFINITY = 2, 1
 FLANGE_SITE = "flange"
+#: The capsule cover (contact geometry of the robot): translucent, in a geom group hidden by default.
 CAPSULE_RGBA = (1.0, 0.55, 0.1, 0.35)
+#: Geom group of the capsule cover (MuJoCo hides groups 3-5 unless an ``MjvOption`` turns them on).
+CAPSULE_GROUP = 3
+#: Geom group of the robot's drawn shape (visual only: no contact, no mass).
+ROBOT_VISUAL_GROUP = 1
+#: Robot colours (RGBA): KUKA orange links, dark grey joint housings, black flange.
+ROBOT_RGBA = (1.0, 0.42, 0.0, 1.0)
+JOINT_RGBA = (0.22, 0.22, 0.24, 1.0)
+FLANGE_RGBA = (0.05, 0.05, 0.05, 1.0)
+#: Radius [m] of the drawn link bodies of the iiwa14, base link 0 to link 7 (slimmer than the capsule cover).
+LINK_RADII = (0.11, 0.085, 0.085, 0.075, 0.075, 0.065, 0.065, 0.05)
 
 
 @dataclass(frozen=True, slots=True)
@@ -103,6 +114,7 @@ class SceneBuilder:
         self.spec = spec
         self._obstacle_names: list[str] = []
         self._add_robot_extras()
+        add_robot_visuals(spec)
         if self.options.floor:
             spec.worldbody.add_geom(
                 name="workbench",
@@ -113,6 +125,7 @@ class SceneBuilder:
                 conaffinity=OBSTACLE_CONAFFINITY,
             )
         spec.worldbody.add_light(pos=[0.5, -0.5, 2.5], dir=[-0.2, 0.2, -1.0], diffuse=[0.7, 0.7, 0.7])
+        add_sky(spec)
         spec.worldbody.add_camera(name="overview", pos=[2.0, -1.6, 1.4], xyaxes=[0.62, 0.78, 0, -0.3, 0.24, 0.92])
 
     def _add_robot_extras(self) -> None:
@@ -140,6 +153,7 @@ class SceneBuilder:
                 fromto=fromto,
                 size=[cap.radius, 0, 0],
                 rgba=list(CAPSULE_RGBA),
+                group=CAPSULE_GROUP,
                 contype=ROBOT_CONTYPE,
                 conaffinity=ROBOT_CONAFFINITY,
                 condim=3,
@@ -172,26 +186,68 @@ class SceneBuilder:
         return name
 
     def add_virtual_capsule(
-        self, name: str, radius: float, half_length: float, rgba: tuple[float, ...] = (0.2, 0.5, 0.9, 0.5)
+        self,
+        name: str,
+        radius: float,
+        half_length: float,
+        rgba: tuple[float, ...] = (0.2, 0.5, 0.9, 0.5),
+        axis: ArrayLike | None = None,
     ) -> str:
-        """A mocap capsule along its body z axis, without contact. Returns its body name."""
+        """A mocap capsule centred on its body, without contact. Returns its body name.
+
+        Args:
+            name: Body name.
+            radius: Radius [m].
+            half_length: Half the length of its axis segment [m].
+            rgba: Colour.
+            axis: Direction of the segment in the body frame (normalised here); None: the body z axis. The geom's
+                own z axis is this direction (MuJoCo's ``fromto``), from endpoint A (``-half_length``) to B.
+        """
         body = self._new_mocap(name)
+        r, h = _positive(radius, "radius"), _positive(half_length, "half_length")
+        if axis is None:
+            body.add_geom(type=mujoco.mjtGeom.mjGEOM_CAPSULE, size=[r, h, 0], rgba=list(rgba), contype=0, conaffinity=0)
+            return name
+        u = np.asarray(axis, dtype=float)
+        norm = float(np.linalg.norm(u)) if u.shape == (3,) else 0.0
+        if not (np.isfinite(norm) and norm > 1e-12):
+            raise ConfigError(f"axis: expected a non-zero direction (3,), got {axis!r}")
+        half = h * u / norm
         body.add_geom(
             type=mujoco.mjtGeom.mjGEOM_CAPSULE,
-            size=[_positive(radius, "radius"), _positive(half_length, "half_length"), 0],
+            fromto=np.concatenate([-half, half]),
+            size=[r, 0, 0],
             rgba=list(rgba),
             contype=0,
             conaffinity=0,
         )
         return name
 
-    def add_virtual_box(self, name: str, half_size: ArrayLike, rgba: tuple[float, ...] = (0.55, 0.55, 0.6, 0.8)) -> str:
-        """A mocap box without contact (e.g. a chassis on a conveyor). ``half_size`` [m], shape (3,)."""
+    def add_virtual_box(
+        self,
+        name: str,
+        half_size: ArrayLike,
+        rgba: tuple[float, ...] = (0.55, 0.55, 0.6, 0.8),
+        quat: ArrayLike | None = None,
+    ) -> str:
+        """A mocap box centred on its body, without contact (a chassis on a conveyor, a fixture).
+
+        Args:
+            name: Body name.
+            half_size: Half side lengths [m], shape (3,).
+            rgba: Colour.
+            quat: Orientation of the box in the body frame, unit quaternion [w, x, y, z]; None: aligned.
+        """
         half = np.asarray(half_size, dtype=float)
         if half.shape != (3,) or not np.all(half > 0.0):
             raise ConfigError(f"half_size: expected 3 values > 0 m, got {half_size!r}")
+        q = np.array([1.0, 0.0, 0.0, 0.0]) if quat is None else np.asarray(quat, dtype=float)
+        if q.shape != (4,) or not abs(float(np.linalg.norm(q)) - 1.0) < 1e-9:
+            raise ConfigError(f"quat: expected a unit quaternion [w, x, y, z], got {quat!r}")
         body = self._new_mocap(name)
-        body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=list(half), rgba=list(rgba), contype=0, conaffinity=0)
+        body.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_BOX, size=list(half), quat=list(q), rgba=list(rgba), contype=0, conaffinity=0
+        )
         return name
 
     def add_compliant_sphere(
@@ -244,6 +300,55 @@ class SceneBuilder:
     def compile(self) -> mujoco.MjModel:
         """Compile the scene."""
         return self.spec.compile()
+
+
+def add_robot_visuals(spec: mujoco.MjSpec, base: str = "iiwa_link_0") -> None:
+    """Draw the serial chain from ``base`` with link-shaped primitives (no meshes are shipped).
+
+    Per link frame: an orange capsule from the frame origin to the next joint's origin (radius
+    :data:`LINK_RADII`) and a dark grey housing cylinder along the frame's z axis, which is the link's own
+    joint axis; the base is a grey pedestal and the last link carries a black flange. The geoms are visual
+    only (``contype = conaffinity = 0``, zero mass, group :data:`ROBOT_VISUAL_GROUP`): contacts and the true
+    clearance use the capsule cover alone.
+    """
+    body = spec.body(base)
+    index = 0
+    while body is not None:
+        children = list(body.bodies)
+        radius = LINK_RADII[min(index, len(LINK_RADII) - 1)]
+        if index == 0:
+            tip = np.asarray(children[0].pos, dtype=float) if children else np.array([0.0, 0.0, 0.1])
+            _visual(body, "cylinder", JOINT_RGBA, size=[radius, tip[2] / 2.0, 0], pos=[0.0, 0.0, tip[2] / 2.0])
+        elif children:
+            tip = np.asarray(children[0].pos, dtype=float)
+            if np.linalg.norm(tip) > 1e-6:
+                _visual(body, "capsule", ROBOT_RGBA, size=[radius, 0, 0], fromto=[0.0, 0.0, 0.0, *tip])
+            _visual(body, "cylinder", JOINT_RGBA, size=[radius + 0.004, radius + 0.008, 0])
+        if index > 0 and not list(children[0].bodies if children else []):  # the last moving link: the flange
+            z = float(np.asarray(children[0].pos)[2]) if children else 0.0
+            _visual(body, "cylinder", FLANGE_RGBA, size=[0.045, 0.012, 0], pos=[0.0, 0.0, z])
+        body = children[0] if children and list(children[0].bodies) else None
+        index += 1
+
+
+def add_sky(spec: mujoco.MjSpec) -> None:
+    """A grey-blue gradient sky behind the cell (drawn only), so no part of a video is black void."""
+    spec.add_texture(
+        name="sky",
+        type=mujoco.mjtTexture.mjTEXTURE_SKYBOX,
+        builtin=mujoco.mjtBuiltin.mjBUILTIN_GRADIENT,
+        rgb1=[0.75, 0.8, 0.86],
+        rgb2=[0.35, 0.38, 0.42],
+        width=64,
+        height=64,
+    )
+
+
+def _visual(body, kind: str, rgba: tuple[float, ...], **geom: object) -> None:  # type: ignore[no-untyped-def]
+    types = {"capsule": mujoco.mjtGeom.mjGEOM_CAPSULE, "cylinder": mujoco.mjtGeom.mjGEOM_CYLINDER}
+    body.add_geom(
+        type=types[kind], rgba=list(rgba), group=ROBOT_VISUAL_GROUP, contype=0, conaffinity=0, mass=0.0, **geom
+    )
 
 
 def build_robot_model(options: PlantOptions | None = None, urdf_path: str | Path | None = None) -> mujoco.MjModel:

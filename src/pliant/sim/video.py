@@ -15,7 +15,6 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -28,10 +27,18 @@ from tqdm import tqdm
 
 from pliant._types import FloatArray
 from pliant.errors import ConfigError, ShapeError
+from pliant.sim.camera import AZIMUTH, ELEVATION, fit_camera
 from pliant.sim.log import RunLog
+from pliant.sim.scene import CAPSULE_GROUP
 
 #: ``setter(frame_index, data)`` writes the state of one frame into ``data`` (qpos, mocap_pos, ...).
 FrameSetter = Callable[[int, mujoco.MjData], None]
+#: ``caption(frame_index)`` is the text drawn in the frame's top-left corner ("" for none).
+Caption = Callable[[int], str]
+#: The ``camera`` value of a free camera fitted to the run (:func:`pliant.sim.camera.fit_camera`).
+AUTO_CAMERA = "auto"
+#: Channels of a log that replay poses every mocap body (:meth:`GroundTruth.pose_channels`).
+POSE_CHANNELS = ("sim_qpos", "mocap_pos", "mocap_quat")
 
 
 def _gl_context(width: int, height: int) -> Any:
@@ -48,7 +55,15 @@ def _gl_context(width: int, height: int) -> Any:
 class _Offscreen:
     """An offscreen framebuffer, scene and camera for one model (what ``mujoco.Renderer`` does, minus its GL pick)."""
 
-    def __init__(self, model: mujoco.MjModel, width: int, height: int, camera: str | int | None, shadows: bool) -> None:
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        width: int,
+        height: int,
+        camera: str | int | mujoco.MjvCamera | None,
+        shadows: bool,
+        groups: tuple[int, ...] = (),
+    ) -> None:
         self.model, self.width, self.height = model, width, height
         self.ctx = _gl_context(width, height)
         self.ctx.make_current()
@@ -58,22 +73,34 @@ class _Offscreen:
         q.offsamples, q.shadowsize = 0, 1024
         g.offwidth, g.offheight = max(g.offwidth, width), max(g.offheight, height)
         try:
-            self.mjr = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_150.value)
+            scale = mujoco.mjtFontScale.mjFONTSCALE_150 if height >= 400 else mujoco.mjtFontScale.mjFONTSCALE_100
+            self.mjr = mujoco.MjrContext(model, scale.value)
         finally:
             q.offsamples, q.shadowsize, g.offwidth, g.offheight = saved
         mujoco.mjr_setBuffer(mujoco.mjtFramebuffer.mjFB_OFFSCREEN.value, self.mjr)
         self.scene = mujoco.MjvScene(model, maxgeom=2000)
         self.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = int(shadows)
         self.option = mujoco.MjvOption()
-        self.camera = _camera(model, camera)
+        for g in groups:
+            self.option.geomgroup[g] = 1
+        self.camera = camera if isinstance(camera, mujoco.MjvCamera) else _camera(model, camera)
         self.rect = mujoco.MjrRect(0, 0, width, height)
         self.buffer = np.empty((height, width, 3), dtype=np.uint8)
 
-    def render(self, data: mujoco.MjData) -> NDArray[np.uint8]:
+    def render(self, data: mujoco.MjData, caption: str = "") -> NDArray[np.uint8]:
         mujoco.mjv_updateScene(
             self.model, data, self.option, None, self.camera, mujoco.mjtCatBit.mjCAT_ALL.value, self.scene
         )
         mujoco.mjr_render(self.rect, self.scene, self.mjr)
+        if caption:
+            mujoco.mjr_overlay(
+                mujoco.mjtFont.mjFONT_NORMAL.value,
+                mujoco.mjtGridPos.mjGRID_TOPLEFT.value,
+                self.rect,
+                caption,
+                "",
+                self.mjr,
+            )
         mujoco.mjr_readPixels(self.buffer, None, self.rect, self.mjr)
         return np.flipud(self.buffer)  # OpenGL rows run bottom-up
 
@@ -106,9 +133,11 @@ def render_video(
     fps: float = 30.0,
     width: int = 640,
     height: int = 480,
-    camera: str | int | None = "overview",
+    camera: str | int | mujoco.MjvCamera | None = "overview",
     shadows: bool = False,
     progress: bool = True,
+    caption: Caption | None = None,
+    show_capsules: bool = False,
 ) -> Path:
     """Render one image per frame and encode them as an H.264 MP4 at ``fps``.
 
@@ -121,9 +150,11 @@ def render_video(
         fps: Frame rate [1/s].
         width: Image width [px] (even: H.264 with yuv420p).
         height: Image height [px] (even).
-        camera: A camera name or id of the model, or None for MuJoCo's default free camera.
+        camera: A camera name or id of the model, an ``MjvCamera``, or None for MuJoCo's default free camera.
         shadows: Draw shadows (10x slower on the CPU renderer).
         progress: Show a tqdm bar over frames.
+        caption: Text per frame drawn in the top-left corner (MuJoCo's overlay).
+        show_capsules: Also draw the robot's capsule cover (translucent; hidden by default).
 
     Returns:
         The written path.
@@ -140,7 +171,7 @@ def render_video(
     out = Path(out_path)
     out.parent.mkdir(parents=True, exist_ok=True)
     data = mujoco.MjData(model)
-    view = _Offscreen(model, width, height, camera, shadows)
+    view = _Offscreen(model, width, height, camera, shadows, (CAPSULE_GROUP,) if show_capsules else ())
     writer = imageio_ffmpeg.write_frames(
         str(out), (width, height), fps=fps, codec="libx264", macro_block_size=1, ffmpeg_log_level="error"
     )
@@ -149,7 +180,7 @@ def render_video(
         for i in tqdm(range(count), desc="rendering", unit="frame", disable=not progress, leave=False):
             setter(i, data)
             mujoco.mj_forward(model, data)
-            writer.send(np.ascontiguousarray(view.render(data)))
+            writer.send(np.ascontiguousarray(view.render(data, caption(i) if caption is not None else "")))
     finally:
         writer.close()
         view.close()
@@ -192,6 +223,14 @@ def frame_ticks(t: FloatArray, fps: float) -> NDArray[np.int64]:
     return np.clip(np.searchsorted(t, times + 1e-9 * dt, side="right") - 1, 0, len(t) - 1)
 
 
+#: A fitted camera frames the geoms within this distance of the robot base [m] (parked obstacles lie farther).
+FRAME_RANGE = 1.8
+#: Geoms with a bounding radius above this [m] (bench, belt, floor) are not framed: they would only zoom out.
+FRAME_MAX_RBOUND = 0.5
+#: Frames sampled to fit the camera to a run.
+FIT_SAMPLES = 40
+
+
 def replay_log(
     model: mujoco.MjModel,
     log: RunLog,
@@ -202,23 +241,73 @@ def replay_log(
     fps: float = 30.0,
     width: int = 640,
     height: int = 480,
-    camera: str | int | None = "overview",
+    camera: str | int | mujoco.MjvCamera | None = AUTO_CAMERA,
+    overlay: bool = True,
+    show_capsules: bool = False,
     progress: bool = True,
 ) -> Path:
-    """Render a run from its log: robot ``q`` and obstacle ``obstacle_centers`` / ``obstacle_radii`` per frame.
+    """Render a run from its log, with the time, the minimum true clearance and τ/τ0 drawn in each frame.
 
-    Obstacle ``i`` (``obstacle_names`` or ``meta["obstacle_names"]``) moves the mocap body of that name,
-    or ``<name>_anchor`` for a compliant body (its springs are drawn at rest, so the sphere sits at the
-    logged centre). A sphere geom on a mocap body gets the logged radius of its frame. Names without a
-    mocap body (planes, ...) are skipped with a warning. The model is restored afterwards.
+    The scene is posed per frame by :func:`pose_setter`: every mocap body where the log's ``mocap_pos`` /
+    ``mocap_quat`` put it, and the joints (robot and springs of physical bodies) from ``sim_qpos``; a log
+    without these channels places its ``obstacle_centers`` by name. The model is restored afterwards.
 
     Args:
         model: The scenario's scene, as simulated.
-        log: The run log (``t``, ``q``; optionally ``obstacle_centers`` (T, N, 3), ``obstacle_radii`` (T, N)).
+        log: The run log (``t``, ``q``, and the pose channels or ``obstacle_centers``).
         out_path: The ``.mp4`` file.
         joint_names: The robot's joints in log order (the shipped iiwa14's when None).
-        obstacle_names: Names of the N logged obstacles (default ``meta["obstacle_names"]``).
-        fps, width, height, camera, progress: As for :func:`render_video`.
+        obstacle_names: Names of the logged obstacles (default ``meta["obstacle_names"]``).
+        fps, width, height, progress, show_capsules: As for :func:`render_video`.
+        camera: A model camera (name or id), an ``MjvCamera``, None for MuJoCo's default free camera, or
+            ``"auto"``: a free camera fitted to the robot and the obstacles near it over the run (:func:`run_camera`).
+        overlay: Draw the caption of :func:`run_caption`.
+
+    Raises:
+        ConfigError: a logged obstacle or mocap body is not in the model, or the log's mocap bodies differ.
+        ShapeError: the log's channels do not match the model.
+    """
+    ticks = frame_ticks(log["t"], fps)
+    setter, restore = pose_setter(model, log, joint_names, obstacle_names)
+    try:
+        cam = run_camera(model, log, setter, ticks) if camera == AUTO_CAMERA else camera
+        caption = run_caption(log) if overlay else None
+        return render_video(
+            model,
+            lambda i, data: setter(int(ticks[i]), data),
+            out_path,
+            n_frames=len(ticks),
+            fps=fps,
+            width=width,
+            height=height,
+            camera=cam,
+            progress=progress,
+            caption=(lambda i: caption(int(ticks[i]))) if caption is not None else None,
+            show_capsules=show_capsules,
+        )
+    finally:
+        restore()
+
+
+#: ``setter(tick, data)`` poses the scene as it was at log tick ``tick``.
+TickSetter = Callable[[int, mujoco.MjData], None]
+
+
+def pose_setter(
+    model: mujoco.MjModel,
+    log: RunLog,
+    joint_names: tuple[str, ...] | None = None,
+    obstacle_names: list[str] | None = None,
+) -> tuple[TickSetter, Callable[[], None]]:
+    """A setter that poses ``model`` / its data as at a log tick, and a function that restores the model.
+
+    Poses come from the channels :data:`POSE_CHANNELS` when the log has them (every mocap body, so any
+    obstacle shape is drawn without code for it), else from ``obstacle_centers`` by obstacle name (logs
+    written before those channels). A sphere geom of a named obstacle also takes its logged radius.
+
+    Raises:
+        ConfigError: a name (``meta["mocap_bodies"]``, an obstacle) has no mocap body in the model.
+        ShapeError: a channel's shape does not match the model.
     """
     if joint_names is None:
         from pliant.robot.description import RobotDescription
@@ -226,70 +315,219 @@ def replay_log(
         joint_names = RobotDescription.load().joint_names
     q = log["q"]
     qadr = np.array([model.joint(n).qposadr[0] for n in joint_names])
-    if q.shape[1] != len(qadr):
+    if q.ndim != 2 or q.shape[1] != len(qadr):
         raise ShapeError(f"log q: expected {len(qadr)} joints ({joint_names}), got shape {q.shape}")
-    ticks = frame_ticks(log["t"], fps)
-    moves = _obstacle_moves(model, log, obstacle_names)
-    size0 = model.geom_size.copy()
-    qpos0 = model.qpos0.copy()
+    ch = log.channels
+    qpos0, size0 = model.qpos0.copy(), model.geom_size.copy()
+    full_qpos = ch.get("sim_qpos")
+    if full_qpos is not None and full_qpos.shape[1:] != (model.nq,):
+        raise ShapeError(f"log sim_qpos: expected shape (T, {model.nq}) for this scene, got {full_qpos.shape}")
+    mocap = _mocap_channels(model, log)
+    radii = _radius_moves(model, log, obstacle_names)
+    centres = None if mocap is not None else _centre_moves(model, log, obstacle_names)
 
-    def setter(i: int, data: mujoco.MjData) -> None:
-        k = ticks[i]
-        data.qpos[:] = qpos0
-        data.qpos[qadr] = q[k]
-        for mocap_id, geoms, centres, radii in moves:
-            if np.isfinite(centres[k]).all():
-                data.mocap_pos[mocap_id] = centres[k]
-            if radii is not None and np.isfinite(radii[k]):
-                model.geom_size[geoms, 0] = radii[k]
+    def setter(k: int, data: mujoco.MjData) -> None:
+        if full_qpos is not None and np.isfinite(full_qpos[k]).all():
+            data.qpos[:] = full_qpos[k]
+        else:
+            data.qpos[:] = qpos0
+            data.qpos[qadr] = q[k]
+        if mocap is not None:
+            pos, quat = mocap
+            ok = np.isfinite(pos[k]).all(axis=1)
+            data.mocap_pos[ok] = pos[k][ok]
+            if quat is not None:
+                okq = np.isfinite(quat[k]).all(axis=1)
+                data.mocap_quat[okq] = quat[k][okq]
+        for mocap_id, c in centres or []:
+            if np.isfinite(c[k]).all():
+                data.mocap_pos[mocap_id] = c[k]
+        for geoms, r in radii:
+            if np.isfinite(r[k]):
+                model.geom_size[geoms, 0] = r[k]
 
-    try:
-        return render_video(
-            model,
-            setter,
-            out_path,
-            n_frames=len(ticks),
-            fps=fps,
-            width=width,
-            height=height,
-            camera=camera,
-            progress=progress,
-        )
-    finally:
+    def restore() -> None:
         model.geom_size[:] = size0
 
-
-def _obstacle_moves(
-    model: mujoco.MjModel, log: RunLog, names: list[str] | None
-) -> list[tuple[int, NDArray[np.int64], FloatArray, FloatArray | None]]:
-    """Per logged obstacle with a mocap body: (mocap id, its sphere geoms, centres (T, 3), radii (T,) or None)."""
-    centres = log.channels.get("obstacle_centers")
-    if centres is None:
-        return []
-    radii = log.channels.get("obstacle_radii")
-    names = list(names if names is not None else log.meta.get("obstacle_names") or [])
-    if len(names) != centres.shape[1]:
-        raise ConfigError(f"obstacle_centers has {centres.shape[1]} obstacles: expected as many names, got {names}")
-    moves, missing = [], []
-    for i, name in enumerate(names):
-        body = _mocap_body(model, name)
-        if body is None:
-            missing.append(name)
-            continue
-        # Geoms of the mocap body, or of the physical body it carries on springs.
-        owners = {body} | {b for b in range(model.nbody) if model.body_parentid[b] == body}
-        sphere = model.geom_type == mujoco.mjtGeom.mjGEOM_SPHERE
-        geoms = np.flatnonzero(sphere & np.isin(model.geom_bodyid, list(owners))).astype(np.int64)
-        r = radii[:, i] if radii is not None and len(geoms) else None
-        moves.append((int(model.body_mocapid[body]), geoms, centres[:, i], r))
-    if missing:
-        warnings.warn(f"replay_log: no mocap body for obstacles {missing}; they are not drawn", stacklevel=3)
-    return moves
+    return setter, restore
 
 
-def _mocap_body(model: mujoco.MjModel, name: str) -> int | None:
-    for candidate in (name, name + "_anchor"):
+def mocap_names(model: mujoco.MjModel) -> list[str]:
+    """The model's mocap bodies in mocap-index order (the rows of ``mocap_pos``)."""
+    bodies = sorted((int(model.body_mocapid[b]), b) for b in range(model.nbody) if model.body_mocapid[b] >= 0)
+    return [model.body(b).name for _, b in bodies]
+
+
+def _mocap_channels(model: mujoco.MjModel, log: RunLog) -> tuple[FloatArray, FloatArray | None] | None:
+    pos = log.channels.get("mocap_pos")
+    if pos is None:
+        return None
+    if pos.shape[1:] != (model.nmocap, 3):
+        raise ShapeError(f"log mocap_pos: expected shape (T, {model.nmocap}, 3) for this scene, got {pos.shape}")
+    logged = log.meta.get("mocap_bodies")
+    if logged is not None and list(logged) != mocap_names(model):
+        raise ConfigError(
+            f"log mocap_bodies: expected the scene's mocap bodies {mocap_names(model)}, got {list(logged)}"
+        )
+    quat = log.channels.get("mocap_quat")
+    if quat is not None and quat.shape[1:] != (model.nmocap, 4):
+        raise ShapeError(f"log mocap_quat: expected shape (T, {model.nmocap}, 4), got {quat.shape}")
+    return pos, quat
+
+
+def _obstacle_names(log: RunLog, names: list[str] | None, count: int) -> list[str]:
+    out = list(names if names is not None else log.meta.get("obstacle_names") or [])
+    if len(out) != count:
+        raise ConfigError(f"the log has {count} obstacles: expected as many names, got {out}")
+    return out
+
+
+def _obstacle_body(model: mujoco.MjModel, name: str) -> int:
+    """The mocap body of obstacle ``name`` ("/" becomes "_", as in the scene; a physical body's ``_anchor``)."""
+    base = name.replace("/", "_")
+    for candidate in (base, base + "_anchor"):
         b = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, candidate)
         if b >= 0 and model.body_mocapid[b] >= 0:
             return int(b)
-    return None
+    raise ConfigError(
+        f"obstacle {name!r}: expected a mocap body {base!r} or {base + '_anchor'!r} in the scene, "
+        f"got only {mocap_names(model)}"
+    )
+
+
+def _centre_moves(model: mujoco.MjModel, log: RunLog, names: list[str] | None) -> list[tuple[int, FloatArray]]:
+    centres = log.channels.get("obstacle_centers")
+    if centres is None:
+        return []
+    names = _obstacle_names(log, names, centres.shape[1])
+    return [(int(model.body_mocapid[_obstacle_body(model, n)]), centres[:, i]) for i, n in enumerate(names)]
+
+
+def _radius_moves(
+    model: mujoco.MjModel, log: RunLog, names: list[str] | None
+) -> list[tuple[NDArray[np.int64], FloatArray]]:
+    """Per logged sphere radius: the sphere geoms of its body (or of the physical body on its anchor), radii (T,)."""
+    radii = log.channels.get("obstacle_radii")
+    if radii is None or radii.ndim != 2:
+        return []
+    names = _obstacle_names(log, names, radii.shape[1])
+    sphere = model.geom_type == mujoco.mjtGeom.mjGEOM_SPHERE
+    out = []
+    for i, name in enumerate(names):
+        body = _obstacle_body(model, name)
+        owners = [body] + [b for b in range(model.nbody) if model.body_parentid[b] == body]
+        geoms = np.flatnonzero(sphere & np.isin(model.geom_bodyid, owners)).astype(np.int64)
+        if len(geoms):
+            out.append((geoms, radii[:, i]))
+    return out
+
+
+def framed_geoms(model: mujoco.MjModel, data: mujoco.MjData) -> NDArray[np.int64]:
+    """Geoms a fitted camera frames in the current pose: drawn (group < 3), not planes, bounding radius at most
+    :data:`FRAME_MAX_RBOUND`, centre within :data:`FRAME_RANGE` of the world origin (the robot base)."""
+    drawn = (model.geom_group < CAPSULE_GROUP) & (model.geom_type != mujoco.mjtGeom.mjGEOM_PLANE)
+    small = model.geom_rbound <= FRAME_MAX_RBOUND
+    near = np.linalg.norm(data.geom_xpos, axis=1) <= FRAME_RANGE
+    return np.flatnonzero(drawn & small & near & (model.geom_rgba[:, 3] > 0)).astype(np.int64)
+
+
+def run_camera(
+    model: mujoco.MjModel,
+    log: RunLog,
+    setter: TickSetter,
+    ticks: NDArray[np.int64],
+    *,
+    azimuth: float | None = None,
+    elevation: float = ELEVATION,
+) -> mujoco.MjvCamera:
+    """A free camera that frames, over the whole run, the robot and every geom near it (:func:`framed_geoms`).
+
+    One camera for the whole video (no jitter): fitted to the geoms' bounding balls at up to
+    :data:`FIT_SAMPLES` frames spread over ``ticks``. Without ``azimuth`` [deg] it looks across the line from
+    the robot base to the centroid of the mocap bodies near it (90 deg to its left), so that neither hides
+    the other; with no such body, from :data:`~pliant.sim.camera.AZIMUTH`.
+    """
+    data = mujoco.MjData(model)
+    pts, rad, others = [], [], []
+    for k in np.unique(ticks[np.linspace(0, len(ticks) - 1, min(FIT_SAMPLES, len(ticks))).astype(int)]):
+        setter(int(k), data)
+        mujoco.mj_kinematics(model, data)
+        g = framed_geoms(model, data)
+        pts.append(data.geom_xpos[g].copy())
+        rad.append(np.minimum(model.geom_rbound[g], FRAME_MAX_RBOUND))
+        moving = data.mocap_pos[np.linalg.norm(data.mocap_pos, axis=1) <= FRAME_RANGE]
+        others.append(moving)
+    if azimuth is None:
+        azimuth = _side_azimuth(np.concatenate(others))
+    return fit_camera(model, np.concatenate(pts), np.concatenate(rad), azimuth=azimuth, elevation=elevation)
+
+
+def run_caption(log: RunLog) -> Caption:
+    """``tick -> text``: time [s], the minimum true clearance over the capsules [m] and τ/τ0 (paper eq. 4)."""
+    t = log["t"]
+    clear = log.channels.get("true_clearance")
+    scale, index = log.channels.get("time_scale"), log.channels.get("dmp_index")
+    timing = log.meta.get("dmp_timing")
+    tau0 = np.atleast_1d(np.asarray(timing["tau0"] if isinstance(timing, dict) else log.meta.get("tau0", np.nan)))
+    tau0 = tau0.astype(float)
+
+    def caption(k: int) -> str:
+        lines = [f"t = {t[k]:6.2f} s"]
+        if clear is not None:
+            row = clear[k].reshape(-1)
+            finite = row[np.isfinite(row)]
+            lines.append(f"clearance = {finite.min():.3f} m" if finite.size else "clearance = -")
+        if scale is not None and np.isfinite(scale[k]):
+            i = int(index[k]) if index is not None and np.isfinite(index[k]) else 0
+            t0 = tau0[min(max(i, 0), len(tau0) - 1)]
+            lines.append(f"tau/tau0 = {scale[k] / t0:.2f}" if np.isfinite(t0) and t0 > 0 else "tau/tau0 = -")
+        return "\n".join(lines)
+
+    return caption
+
+
+def render_log_frames(
+    model: mujoco.MjModel,
+    log: RunLog,
+    ticks: NDArray[np.int64] | list[int],
+    *,
+    width: int = 640,
+    height: int = 480,
+    camera: str | int | mujoco.MjvCamera | None = AUTO_CAMERA,
+    overlay: bool = True,
+    show_capsules: bool = False,
+    joint_names: tuple[str, ...] | None = None,
+) -> tuple[NDArray[np.uint8], mujoco.MjvCamera]:
+    """Render the log ticks ``ticks`` into images (F, height, width, 3) as :func:`replay_log` draws them.
+
+    Returns the images and the camera used (an ``"auto"`` camera is fitted to ``ticks``), e.g. to project
+    points into the images with :func:`pliant.sim.camera.project`.
+    """
+    ticks = np.asarray(ticks, dtype=np.int64)
+    setter, restore = pose_setter(model, log, joint_names)
+    view = None
+    try:
+        cam = run_camera(model, log, setter, ticks) if camera == AUTO_CAMERA else camera
+        view = _Offscreen(model, width, height, cam, False, (CAPSULE_GROUP,) if show_capsules else ())
+        caption = run_caption(log) if overlay else None
+        data = mujoco.MjData(model)
+        frames = []
+        for k in ticks:
+            setter(int(k), data)
+            mujoco.mj_forward(model, data)
+            frames.append(view.render(data, caption(int(k)) if caption is not None else "").copy())
+        return np.stack(frames), view.camera
+    finally:
+        if view is not None:
+            view.close()
+        restore()
+
+
+def _side_azimuth(points: FloatArray) -> float:
+    """Azimuth [deg] of a view across the base-to-centroid line of ``points`` (N, 3) [m] (90 deg to its left)."""
+    if len(points) == 0:
+        return AZIMUTH
+    c = points[:, :2].mean(axis=0)
+    if np.linalg.norm(c) < 0.05:
+        return AZIMUTH
+    return float(np.rad2deg(np.arctan2(c[1], c[0]))) + 90.0

@@ -24,4 +24,4 @@ checks:
   min_perceived_clearance: 0.05   # true capsule distance to the spheres and the workbench [m], speeds <= 0.5 m/s
   goal_tolerance: 0.01            # max flange distance to the goal from the deadline to the end [m]
   goal_time_factor: 1.5           # deadline in nominal durations [-] (the spheres leave at 7 s)
-video: {camera: overview, fps: 30}
+video: {camera: auto, fps: 30}   # auto: a free camera fitted to the robot and the obstacles near it

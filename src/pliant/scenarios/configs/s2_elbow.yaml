@@ -19,4 +19,4 @@ checks:
   max_flange_deviation: 0.03     # flange distance to the obstacle-free run while the sphere is in range [m]
   min_elbow_displacement: 0.1    # the elbow really moved away from its obstacle-free path [m]
   goal_tolerance: 0.01           # settled flange distance to the goal over the last settle_window [m]
-video: {camera: overview, fps: 30}
+video: {camera: auto, fps: 30}   # auto: a free camera fitted to the robot and the obstacles near it

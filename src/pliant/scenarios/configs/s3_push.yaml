@@ -32,4 +32,4 @@ checks:
   min_contact_time: 1.0             # the hand really pressed [s]
   min_perceived_clearance: 0.03     # true distance to the static sphere and the workbench [m]
   goal_tolerance: 0.01              # settled flange distance to the goal over the last settle_window [m]
-video: {camera: overview, fps: 30}
+video: {camera: auto, fps: 30}   # auto: a free camera fitted to the robot and the obstacles near it

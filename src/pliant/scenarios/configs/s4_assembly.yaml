@@ -35,4 +35,4 @@ checks:
   place_tolerance: 0.01            # max flange distance to the slot over the last settle_window of a place [m]
   settle_window: 0.5               # [s]
   min_perceived_clearance: 0.03    # true distance to the perceived spheres of the worker and the workbench [m]
-video: {camera: overview, fps: 30}
+video: {camera: auto, fps: 30}   # auto: a free camera fitted to the robot and the obstacles near it
