@@ -5,7 +5,7 @@ so an explicit ``MUJOCO_GL=osmesa`` wins) *before* it imports mujoco. MuJoCo pic
 when it is first imported, and other modules may have imported it earlier without the variable, so the
 renderer here does not use that default: it creates the EGL (or OSMesa) context of ``MUJOCO_GL`` itself.
 
-Speed (spec performance_baseline.md §8): shadows are off and multisampling (``offsamples``) is 0 while
+Speed (measured here with Mesa's software renderer): shadows are off and multisampling (``offsamples``) is 0 while
 rendering (the 4096² shadow map and 4× MSAA cost 10×), so 600 frames at 640×480 take a few seconds.
 """
 
