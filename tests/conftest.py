@@ -13,21 +13,12 @@ from __future__ import annotations
 
 import os
 import secrets
-import tempfile
 from collections.abc import Generator, Iterator
 from typing import Any
 
 import numpy as np
 import pytest
 from hypothesis import is_hypothesis_test, seed, settings
-
-# numba's on-disk cache (``cache=True``) is not safe for several processes that compile different signatures of
-# one function at once: in a `-n 2` run a worker loaded another signature's binary for the box kernels and got
-# wrong distances (passing with the same cache built by one process). One cache folder per xdist worker and run.
-_WORKER = os.environ.get("PYTEST_XDIST_WORKER")
-if _WORKER and "NUMBA_CACHE_DIR" not in os.environ:
-    _run = os.environ.get("PYTEST_XDIST_TESTRUNUID", str(os.getppid()))
-    os.environ["NUMBA_CACHE_DIR"] = os.path.join(tempfile.gettempdir(), f"pliant-numba-{_run}-{_WORKER}")
 
 settings.register_profile("ci", derandomize=True, deadline=None, max_examples=100, print_blob=True, database=None)
 settings.load_profile("ci")

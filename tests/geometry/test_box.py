@@ -204,7 +204,7 @@ def test_exact_segment_box_witness_degenerate_cases() -> None:
     # past an edge, 0.05 m out in x: near the y-z edge sdf² = 0.05² + (0.8 - 2t)² + (0.4t - 0.1)², vertex t = 3.28/8.32
     t, f, *n = segment_box_witness(0.15, -1.0, 0.2, 0.0, 2.0, 0.4, *h)
     t_ref = 3.28 / 8.32
-    assert t == pytest.approx(t_ref, abs=1e-14)
+    assert t == pytest.approx(t_ref, abs=1e-7)  # a golden section: t to ~sqrt(eps) where f is flat
     assert f == pytest.approx(np.sqrt(0.05**2 + (0.8 - 2 * t_ref) ** 2 + (0.4 * t_ref - 0.1) ** 2), abs=1e-15)
     # touching a face: 0
     t, f, *n = segment_box_witness(0.1, -1.0, 0.0, 0.0, 2.0, 0.0, *h)

@@ -180,6 +180,29 @@ def _piece_minimum(t0, t1, ax, ay, az, ux, uy, uz, hx, hy, hz):  # pragma: no co
     return best_t
 
 
+@njit(cache=True)
+def _golden_bracket(lo, hi, ax, ay, az, ux, uy, uz, hx, hy, hz):  # pragma: no cover - jitted
+    """argmin and min of the convex axis sdf on [lo, hi] by golden section (``_GOLDEN_ITERATIONS`` steps)."""
+    x1, x2 = hi - _INV_PHI * (hi - lo), lo + _INV_PHI * (hi - lo)
+    f1 = _axis_sdf_s(x1, ax, ay, az, ux, uy, uz, hx, hy, hz)
+    f2 = _axis_sdf_s(x2, ax, ay, az, ux, uy, uz, hx, hy, hz)
+    for _ in range(_GOLDEN_ITERATIONS):
+        if f1 == f2:  # a flat stretch (parallel to a face): the minimum lies between, so keep the middle
+            lo, hi = x1, x2
+            x1, x2 = hi - _INV_PHI * (hi - lo), lo + _INV_PHI * (hi - lo)
+            f1 = _axis_sdf_s(x1, ax, ay, az, ux, uy, uz, hx, hy, hz)
+            f2 = _axis_sdf_s(x2, ax, ay, az, ux, uy, uz, hx, hy, hz)
+        elif f1 < f2:
+            hi, x2, f2 = x2, x1, f1
+            x1 = hi - _INV_PHI * (hi - lo)
+            f1 = _axis_sdf_s(x1, ax, ay, az, ux, uy, uz, hx, hy, hz)
+        else:
+            lo, x1, f1 = x1, x2, f2
+            x2 = lo + _INV_PHI * (hi - lo)
+            f2 = _axis_sdf_s(x2, ax, ay, az, ux, uy, uz, hx, hy, hz)
+    return (x1, f1) if f1 <= f2 else (x2, f2)
+
+
 @njit(cache=True, inline="always")
 def _axis_sdf_s(t, ax, ay, az, ux, uy, uz, hx, hy, hz):  # pragma: no cover - jitted
     return _box_sdf(ax + t * ux, ay + t * uy, az + t * uz, hx, hy, hz)
@@ -187,39 +210,26 @@ def _axis_sdf_s(t, ax, ay, az, ux, uy, uz, hx, hy, hz):  # pragma: no cover - ji
 
 @njit(cache=True)
 def segment_box_witness(ax, ay, az, ux, uy, uz, hx, hy, hz):  # pragma: no cover - jitted
-    """Exact minimum of the box sdf along the axis ``a + t u``, t ∈ [0, 1], all in the box frame.
+    """Minimum of the box sdf along the axis ``a + t u``, t ∈ [0, 1], all in the box frame.
 
-    The sdf along the axis is convex and smooth between at most 9 breakpoints (where a coordinate crosses a
-    face plane or zero): the lowest breakpoint (ends included) brackets the minimum between its neighbours,
-    and each of the two pieces has a closed-form minimiser (:func:`_piece_minimum`). ~20 sdf evaluations,
-    exact to round-off (the golden section of :func:`capsule_box` needs 80 for the same).
+    The sdf along the axis is convex: a golden section over [0, 1] (flat stretches keep their middle), then the
+    ends, as :func:`capsule_box` does; f is exact to round-off, t to ~1e-8 where f is flat. The closed form over
+    the breakpoints (:func:`_axis_breakpoint`, :func:`_piece_minimum`) is kept for a later fix: its numba build
+    missed the minimum on ~3 % of random pairs although its Python form is right (docs/decisions.md).
 
     Returns:
         ``(t, f, nx, ny, nz)``: the axis parameter, the signed distance ``f`` of the axis point (negative inside),
         and the unit normal of the box surface there, box frame (outside: from the closest surface point
         towards the axis point, the sdf's gradient; inside: the nearest face's normal, lower axis on ties).
     """
-    best_t, best_f = 0.0, math.inf
-    for b in range(11):
-        t = _axis_breakpoint(b, ax, ay, az, ux, uy, uz, hx, hy, hz)
-        if not math.isnan(t):
-            f = _axis_sdf_s(t, ax, ay, az, ux, uy, uz, hx, hy, hz)
-            if f < best_f:
-                best_t, best_f = t, f
-    lo, hi = 0.0, 1.0
-    for b in range(11):
-        t = _axis_breakpoint(b, ax, ay, az, ux, uy, uz, hx, hy, hz)
-        if t < best_t and t > lo:
-            lo = t
-        if t > best_t and t < hi:
-            hi = t
-    for t0, t1 in ((lo, best_t), (best_t, hi)):
-        if t1 > t0:
-            t = _piece_minimum(t0, t1, ax, ay, az, ux, uy, uz, hx, hy, hz)
-            if not math.isnan(t):
-                f = _axis_sdf_s(t, ax, ay, az, ux, uy, uz, hx, hy, hz)
-                if f < best_f:
-                    best_t, best_f = t, f
+    # The closed form over the breakpoints (``_axis_breakpoint``, ``_piece_minimum``) is right in Python but its
+    # numba build missed the minimum on ~3 % of pairs (by up to 5 cm, the unsafe side) in a clean install: until
+    # that is understood the compiled path is the golden section that capsule_box uses (docs/decisions.md).
+    best_t, best_f = _golden_bracket(0.0, 1.0, ax, ay, az, ux, uy, uz, hx, hy, hz)
+    for t_end in (1.0, 0.0):  # the search never evaluates the ends exactly
+        f_end = _axis_sdf_s(t_end, ax, ay, az, ux, uy, uz, hx, hy, hz)
+        if f_end <= best_f:  # ties go to an end, t = 0 last: a point capsule (u = 0) gets t = 0
+            best_t, best_f = t_end, f_end
     px, py, pz = ax + best_t * ux, ay + best_t * uy, az + best_t * uz
     if best_f > 0.0:
         inv = 1.0 / best_f
