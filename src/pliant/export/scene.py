@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from pliant._types import FloatArray
-from pliant.geometry.quaternion import quat_normalize, quat_to_rotmat
+from pliant.geometry.quaternion import quat_normalize, quat_to_rotmat, rpy_rotation
 from pliant.sim.log import RunLog
 
 
@@ -62,16 +62,6 @@ class ObstacleFrames:
     def counts(self) -> tuple[int, int, int]:
         """Numbers of spheres, capsules and boxes (N, K, M)."""
         return len(self.sphere_names), len(self.capsule_names), len(self.box_names)
-
-
-def rpy_rotation(rpy: FloatArray) -> FloatArray:
-    """World-from-body rotation ``Rz(yaw) Ry(pitch) Rx(roll)`` of roll, pitch, yaw [rad] about the world axes."""
-    r, p, y = (float(x) for x in rpy)
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
-    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
-    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
-    return rz @ ry @ rx
 
 
 def _half_axis(cfg: dict[str, Any]) -> FloatArray | None:

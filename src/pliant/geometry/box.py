@@ -36,33 +36,41 @@ def _box_sdf(px, py, pz, hx, hy, hz):  # pragma: no cover - jitted
     return math.sqrt(ox * ox + oy * oy + oz * oz) + min(max(qx, max(qy, qz)), 0.0)
 
 
+@njit(cache=True, inline="always")
+def _axis_sdf_s(t, ax, ay, az, ux, uy, uz, hx, hy, hz):  # pragma: no cover - jitted
+    return _box_sdf(ax + t * ux, ay + t * uy, az + t * uz, hx, hy, hz)
+
+
 @njit(cache=True)
-def _axis_sdf(t, a, u, h):  # pragma: no cover - jitted
-    return _box_sdf(a[0] + t * u[0], a[1] + t * u[1], a[2] + t * u[2], h[0], h[1], h[2])
+def _golden_bracket(lo, hi, ax, ay, az, ux, uy, uz, hx, hy, hz):  # pragma: no cover - jitted
+    """argmin and min of the convex axis sdf on [lo, hi] by golden section (``_GOLDEN_ITERATIONS`` steps)."""
+    x1, x2 = hi - _INV_PHI * (hi - lo), lo + _INV_PHI * (hi - lo)
+    f1 = _axis_sdf_s(x1, ax, ay, az, ux, uy, uz, hx, hy, hz)
+    f2 = _axis_sdf_s(x2, ax, ay, az, ux, uy, uz, hx, hy, hz)
+    for _ in range(_GOLDEN_ITERATIONS):
+        if f1 == f2:  # a flat stretch (parallel to a face): the minimum lies between, so keep the middle
+            lo, hi = x1, x2
+            x1, x2 = hi - _INV_PHI * (hi - lo), lo + _INV_PHI * (hi - lo)
+            f1 = _axis_sdf_s(x1, ax, ay, az, ux, uy, uz, hx, hy, hz)
+            f2 = _axis_sdf_s(x2, ax, ay, az, ux, uy, uz, hx, hy, hz)
+        elif f1 < f2:
+            hi, x2, f2 = x2, x1, f1
+            x1 = hi - _INV_PHI * (hi - lo)
+            f1 = _axis_sdf_s(x1, ax, ay, az, ux, uy, uz, hx, hy, hz)
+        else:
+            lo, x1, f1 = x1, x2, f2
+            x2 = lo + _INV_PHI * (hi - lo)
+            f2 = _axis_sdf_s(x2, ax, ay, az, ux, uy, uz, hx, hy, hz)
+    return (x1, f1) if f1 <= f2 else (x2, f2)
 
 
 @njit(cache=True)
 def _min_on_axis(a, u, h):  # pragma: no cover - jitted
     """argmin over [0, 1] of the convex sdf along the axis (golden section, then the ends)."""
-    lo, hi = 0.0, 1.0
-    x1, x2 = hi - _INV_PHI * (hi - lo), lo + _INV_PHI * (hi - lo)
-    f1, f2 = _axis_sdf(x1, a, u, h), _axis_sdf(x2, a, u, h)
-    for _ in range(_GOLDEN_ITERATIONS):
-        if f1 == f2:  # a flat stretch (parallel to a face): the minimum lies between, so keep the middle
-            lo, hi = x1, x2
-            x1, x2 = hi - _INV_PHI * (hi - lo), lo + _INV_PHI * (hi - lo)
-            f1, f2 = _axis_sdf(x1, a, u, h), _axis_sdf(x2, a, u, h)
-        elif f1 < f2:
-            hi, x2, f2 = x2, x1, f1
-            x1 = hi - _INV_PHI * (hi - lo)
-            f1 = _axis_sdf(x1, a, u, h)
-        else:
-            lo, x1, f1 = x1, x2, f2
-            x2 = lo + _INV_PHI * (hi - lo)
-            f2 = _axis_sdf(x2, a, u, h)
-    best_t, best_f = (x1, f1) if f1 <= f2 else (x2, f2)
+    ax, ay, az, ux, uy, uz, hx, hy, hz = a[0], a[1], a[2], u[0], u[1], u[2], h[0], h[1], h[2]
+    best_t, best_f = _golden_bracket(0.0, 1.0, ax, ay, az, ux, uy, uz, hx, hy, hz)
     for t_end in (0.0, 1.0):  # the search never evaluates the ends exactly
-        f_end = _axis_sdf(t_end, a, u, h)
+        f_end = _axis_sdf_s(t_end, ax, ay, az, ux, uy, uz, hx, hy, hz)
         if f_end < best_f:
             best_t, best_f = t_end, f_end
     return best_t, best_f
@@ -114,117 +122,19 @@ def _capsule_box_kernel(A, B, r, centers, rot, half, d, pa, pb, nrm, tt):  # pra
                 pa[i, j, k] = A[i, k] + t * (B[i, k] - A[i, k]) - r[i] * nw
 
 
-@njit(cache=True, inline="always")
-def _pick(k, x, y, z):  # pragma: no cover - jitted
-    return x if k == 0 else (y if k == 1 else z)
-
-
-@njit(cache=True)
-def _axis_breakpoint(b, ax, ay, az, ux, uy, uz, hx, hy, hz):  # pragma: no cover - jitted
-    """Breakpoint ``b`` (0..10) of ``sdf`` along the axis: the ends, then where ``a_k + t u_k`` is -h_k, 0, +h_k
-    (NaN when outside (0, 1) or the axis is parallel to that plane)."""
-    if b < 2:
-        return float(b)
-    k, s = (b - 2) // 3, (b - 2) % 3 - 1
-    a, u, h = _pick(k, ax, ay, az), _pick(k, ux, uy, uz), _pick(k, hx, hy, hz)
-    if u == 0.0:
-        return math.nan
-    t = (s * h - a) / u
-    return t if 0.0 < t < 1.0 else math.nan
-
-
-@njit(cache=True, inline="always")
-def _linear_q(a, u, h, tm):  # pragma: no cover - jitted
-    """``q = |a + t u| - h = α + β t`` on a piece where the sign of ``a + t u`` is that at ``tm``: (α, β)."""
-    sg = 1.0 if a + tm * u >= 0.0 else -1.0
-    return sg * a - h, sg * u
-
-
-@njit(cache=True, inline="always")
-def _crossing(al, be, am, bm, t0, t1):  # pragma: no cover - jitted
-    """Where the lines α + β t cross inside (t0, t1), else NaN."""
-    if be == bm:
-        return math.nan
-    t = (am - al) / (be - bm)
-    return t if t0 < t < t1 else math.nan
-
-
-@njit(cache=True)
-def _piece_minimum(t0, t1, ax, ay, az, ux, uy, uz, hx, hy, hz):  # pragma: no cover - jitted
-    """The interior minimiser of ``sdf`` on a piece [t0, t1] without breakpoints inside (NaN: only the ends).
-
-    On such a piece the sign of each box-frame coordinate and whether it lies beyond its face are fixed, so
-    ``q_k = |p_k| - h_k = α_k + β_k t`` are linear: outside, ``sdf² = Σ_{q_k > 0} q_k²`` is a quadratic (its
-    vertex); inside, ``sdf = max_k q_k`` is piecewise linear (the crossings ``q_k = q_l``; returned is the one
-    with the lowest sdf).
-    """
-    tm = 0.5 * (t0 + t1)
-    a0, b0 = _linear_q(ax, ux, hx, tm)
-    a1, b1 = _linear_q(ay, uy, hy, tm)
-    a2, b2 = _linear_q(az, uz, hz, tm)
-    sab, sbb, outside = 0.0, 0.0, False
-    if a0 + b0 * tm > 0.0:
-        outside, sab, sbb = True, sab + a0 * b0, sbb + b0 * b0
-    if a1 + b1 * tm > 0.0:
-        outside, sab, sbb = True, sab + a1 * b1, sbb + b1 * b1
-    if a2 + b2 * tm > 0.0:
-        outside, sab, sbb = True, sab + a2 * b2, sbb + b2 * b2
-    if outside:
-        return min(max(-sab / sbb, t0), t1) if sbb > 0.0 else math.nan
-    best_t, best_f = math.nan, math.inf
-    for t in (_crossing(a0, b0, a1, b1, t0, t1), _crossing(a0, b0, a2, b2, t0, t1), _crossing(a1, b1, a2, b2, t0, t1)):
-        if not math.isnan(t):
-            f = _axis_sdf_s(t, ax, ay, az, ux, uy, uz, hx, hy, hz)
-            if f < best_f:
-                best_t, best_f = t, f
-    return best_t
-
-
-@njit(cache=True)
-def _golden_bracket(lo, hi, ax, ay, az, ux, uy, uz, hx, hy, hz):  # pragma: no cover - jitted
-    """argmin and min of the convex axis sdf on [lo, hi] by golden section (``_GOLDEN_ITERATIONS`` steps)."""
-    x1, x2 = hi - _INV_PHI * (hi - lo), lo + _INV_PHI * (hi - lo)
-    f1 = _axis_sdf_s(x1, ax, ay, az, ux, uy, uz, hx, hy, hz)
-    f2 = _axis_sdf_s(x2, ax, ay, az, ux, uy, uz, hx, hy, hz)
-    for _ in range(_GOLDEN_ITERATIONS):
-        if f1 == f2:  # a flat stretch (parallel to a face): the minimum lies between, so keep the middle
-            lo, hi = x1, x2
-            x1, x2 = hi - _INV_PHI * (hi - lo), lo + _INV_PHI * (hi - lo)
-            f1 = _axis_sdf_s(x1, ax, ay, az, ux, uy, uz, hx, hy, hz)
-            f2 = _axis_sdf_s(x2, ax, ay, az, ux, uy, uz, hx, hy, hz)
-        elif f1 < f2:
-            hi, x2, f2 = x2, x1, f1
-            x1 = hi - _INV_PHI * (hi - lo)
-            f1 = _axis_sdf_s(x1, ax, ay, az, ux, uy, uz, hx, hy, hz)
-        else:
-            lo, x1, f1 = x1, x2, f2
-            x2 = lo + _INV_PHI * (hi - lo)
-            f2 = _axis_sdf_s(x2, ax, ay, az, ux, uy, uz, hx, hy, hz)
-    return (x1, f1) if f1 <= f2 else (x2, f2)
-
-
-@njit(cache=True, inline="always")
-def _axis_sdf_s(t, ax, ay, az, ux, uy, uz, hx, hy, hz):  # pragma: no cover - jitted
-    return _box_sdf(ax + t * ux, ay + t * uy, az + t * uz, hx, hy, hz)
-
-
 @njit(cache=True)
 def segment_box_witness(ax, ay, az, ux, uy, uz, hx, hy, hz):  # pragma: no cover - jitted
     """Minimum of the box sdf along the axis ``a + t u``, t ∈ [0, 1], all in the box frame.
 
     The sdf along the axis is convex: a golden section over [0, 1] (flat stretches keep their middle), then the
-    ends, as :func:`capsule_box` does; f is exact to round-off, t to ~1e-8 where f is flat. The closed form over
-    the breakpoints (:func:`_axis_breakpoint`, :func:`_piece_minimum`) is kept for a later fix: its numba build
-    missed the minimum on ~3 % of random pairs although its Python form is right (docs/decisions.md).
+    ends, as :func:`capsule_box` does; f is exact to round-off, t to ~1e-8 where f is flat (docs/decisions.md:
+    why not the closed form over the sdf's breakpoints).
 
     Returns:
         ``(t, f, nx, ny, nz)``: the axis parameter, the signed distance ``f`` of the axis point (negative inside),
         and the unit normal of the box surface there, box frame (outside: from the closest surface point
         towards the axis point, the sdf's gradient; inside: the nearest face's normal, lower axis on ties).
     """
-    # The closed form over the breakpoints (``_axis_breakpoint``, ``_piece_minimum``) is right in Python but its
-    # numba build missed the minimum on ~3 % of pairs (by up to 5 cm, the unsafe side) in a clean install: until
-    # that is understood the compiled path is the golden section that capsule_box uses (docs/decisions.md).
     best_t, best_f = _golden_bracket(0.0, 1.0, ax, ay, az, ux, uy, uz, hx, hy, hz)
     for t_end in (1.0, 0.0):  # the search never evaluates the ends exactly
         f_end = _axis_sdf_s(t_end, ax, ay, az, ux, uy, uz, hx, hy, hz)

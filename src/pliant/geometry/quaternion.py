@@ -157,6 +157,16 @@ def quat_to_rotmat(q: ArrayLike) -> FloatArray:
     return r
 
 
+def rpy_rotation(rpy: ArrayLike) -> FloatArray:
+    """World-from-body rotation ``Rz(yaw) Ry(pitch) Rx(roll)`` of roll, pitch, yaw [rad] about the world axes."""
+    r, p, y = (float(x) for x in np.asarray(rpy, dtype=float).reshape(3))
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
+    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
+    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
+    return rz @ ry @ rx
+
+
 def rotmat_to_quat(rot: ArrayLike) -> FloatArray:
     """Unit quaternion (``w ≥ 0``) of rotation matrices ``(..., 3, 3)`` (Shepperd's method)."""
     m = np.asarray(rot, dtype=np.float64)

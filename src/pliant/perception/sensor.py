@@ -218,17 +218,17 @@ class Perception:
             self._started = True
             self._det_s = _mask(self._det_s_in, truth.n_spheres, "detected_spheres")
             self._det_c = _mask(self._det_c_in, truth.n_capsules, "detected_capsules")
-            self._det_b = _mask(self._det_b_in, truth.box_centers.shape[0], "detected_boxes")
+            self._det_b = _mask(self._det_b_in, truth.n_boxes, "detected_boxes")
             self._all_detected = bool(self._det_s.all() and self._det_c.all() and self._det_b.all())
         elif (
             truth.n_spheres != self._det_s.shape[0]
             or truth.n_capsules != self._det_c.shape[0]
-            or truth.box_centers.shape[0] != self._det_b.shape[0]
+            or truth.n_boxes != self._det_b.shape[0]
         ):
             raise ConfigError(
                 f"truth: expected a fixed slot layout of {self._det_s.shape[0]} spheres, "
                 f"{self._det_c.shape[0]} capsules and {self._det_b.shape[0]} boxes, got {truth.n_spheres}, "
-                f"{truth.n_capsules} and {truth.box_centers.shape[0]}"
+                f"{truth.n_capsules} and {truth.n_boxes}"
             )
         m = self.model
         k = math.floor(t * m.rate + _EPS_T)

@@ -14,7 +14,7 @@ from pliant.control.controller import Controller, MovingGoal
 from pliant.dmp.demonstration import Demonstration
 from pliant.dmp.virtual import VirtualDMP
 from pliant.errors import ConfigError, PliantError, ScenarioError
-from pliant.geometry.quaternion import quat_normalize, quat_to_rotmat, rotmat_to_quat
+from pliant.geometry.quaternion import quat_normalize, quat_to_rotmat, rotmat_to_quat, rpy_rotation
 from pliant.perception.human import HumanWorker
 from pliant.perception.motion import Conveyor, Motion, Sinusoid, Static, Waypoints
 from pliant.perception.scene import ObstacleScene, ObstacleTrack
@@ -54,16 +54,6 @@ def make_motion(cfg: MotionConfig) -> Motion:
     if cfg.park_after is not None:
         motion = motion.parked(cfg.park_after, np.array(cfg.park_to), cfg.park_duration)
     return motion
-
-
-def rpy_rotation(rpy: FloatArray) -> FloatArray:
-    """World-from-body rotation ``Rz(yaw) Ry(pitch) Rx(roll)`` of roll, pitch, yaw [rad] about the world axes."""
-    r, p, y = (float(x) for x in rpy)
-    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
-    rx = np.array([[1.0, 0.0, 0.0], [0.0, cr, -sr], [0.0, sr, cr]])
-    ry = np.array([[cp, 0.0, sp], [0.0, 1.0, 0.0], [-sp, 0.0, cp]])
-    rz = np.array([[cy, -sy, 0.0], [sy, cy, 0.0], [0.0, 0.0, 1.0]])
-    return rz @ ry @ rx
 
 
 def make_track(cfg: ObstacleConfig) -> ObstacleTrack:
