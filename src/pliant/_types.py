@@ -9,3 +9,5 @@ from numpy.typing import NDArray
 FloatArray = NDArray[np.float64]
 #: A boolean numpy array of any shape.
 BoolArray = NDArray[np.bool_]
+#: An int64 numpy array of any shape (track ids, indices).
+IntArray = NDArray[np.int64]

@@ -247,6 +247,8 @@ class SafetyLayer:
             )  # fmt: skip
             if code == 0 and (o.box_centers.shape[0] or o.box_rotations.shape[0] or o.box_half_extents.shape[0]):
                 code = _box_check(o.box_centers, o.box_rotations, o.box_half_extents, self._bound)
+            if code == 0 and (o.capsule_A.shape[0] or o.box_centers.shape[0]):
+                code = _velocity_check(o, self._bound)
         except Exception as exc:  # arrays of the wrong type or rank (an unvalidated ``Obstacles.trusted``)
             return f"malformed arrays: {type(exc).__name__}"
         if code == 1:
@@ -291,6 +293,12 @@ class SafetyLayer:
             o.box_centers,
             o.box_rotations,
             o.box_half_extents + grow,  # the grown box contains the box swept by ``grow`` in every direction
+            o.capsule_velocities_A,
+            o.capsule_velocities_B,
+            o.box_velocities,
+            o.sphere_ids,
+            o.capsule_ids,
+            o.box_ids,
         )
         pause = age > self.params.stale_timeout
         return ObstacleView(inflated, pause, _F.OBSTACLES_STALE | (_F.DMP_PAUSED if pause else _F.NONE))
@@ -356,3 +364,16 @@ def _box_check(bc: FloatArray, br: FloatArray, bh: FloatArray, bound: float) -> 
         return 1
     beyond = np.any((np.abs(bc) > bound) & np.isfinite(bc)) or np.any((np.abs(br) > bound) & np.isfinite(br))
     return 2 if beyond or np.any((bh > bound) & np.isfinite(bh)) else 0
+
+
+def _velocity_check(o: Obstacles, bound: float) -> int:
+    """``observation_check``'s codes for the capsule endpoint and box velocities [m/s] (run only when there are
+    capsules or boxes): rows that match their shapes, finite speeds within ``bound``."""
+    va, vb, vx = o.capsule_velocities_A, o.capsule_velocities_B, o.box_velocities
+    if va is None or vb is None or vx is None:
+        return 1
+    k, m = o.capsule_A.shape[0], o.box_centers.shape[0]
+    if va.shape != (k, 3) or vb.shape != (k, 3) or vx.shape != (m, 3):
+        return 1
+    beyond = [np.any((np.abs(v) > bound) & np.isfinite(v)) for v in (va, vb, vx) if v.shape[0]]
+    return 2 if any(beyond) else 0

@@ -7,7 +7,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from pliant._types import FloatArray
+from pliant._types import FloatArray, IntArray
 from pliant._validate import as_array
 from pliant.errors import ShapeError
 
@@ -28,6 +28,20 @@ def _rows(value: ArrayLike | None, width: int | None, name: str) -> FloatArray:
         return np.zeros((0, width) if width else (0,))
     shape: tuple[int | None, ...] = (None, width) if width else (None,)
     return as_array(value, shape, name, finite=False)
+
+
+def _zeros3(rows: int) -> FloatArray:
+    return _NO_ROWS3 if rows == 0 else np.zeros((rows, 3))
+
+
+def _ids(value: ArrayLike, name: str) -> IntArray:
+    arr = np.asarray(value)
+    if arr.ndim != 1 or arr.dtype.kind not in "iu":
+        raise ShapeError(f"{name}: expected a 1-D array of integer track ids, got {arr.dtype} {arr.shape}")
+    ids = arr.astype(np.int64)
+    if np.unique(ids).shape[0] != ids.shape[0]:
+        raise ShapeError(f"{name}: expected unique track ids, got {ids.tolist()}")
+    return ids
 
 
 def _rotations(value: ArrayLike | None) -> FloatArray:
@@ -80,6 +94,16 @@ class Obstacles:
             that is not a proper rotation (``R^T R = I`` to :data:`ROTATION_TOLERANCE`, ``det R > 0``) is
             dropped like a NaN row.
         box_half_extents: Half side lengths along the box axes [m], shape (M, 3).
+        capsule_velocities_A: Velocities of the capsule endpoints A [m/s], shape (K, 3) (zeros when unknown).
+        capsule_velocities_B: Velocities of the capsule endpoints B [m/s], shape (K, 3) (zeros when unknown).
+        box_velocities: Velocities of the box centres [m/s], shape (M, 3) (zeros when unknown; boxes translate).
+        sphere_ids: Track ids of the sphere rows, shape (N,) int64; ``None`` means the row index. A sensor that
+            tracks bodies (a skeleton tracker) gives them; the estimator (:mod:`pliant.estimation`) associates
+            measurements with tracks by id.
+        capsule_ids: Track ids of the capsule rows, shape (K,) int64 (``None``: the row index).
+        box_ids: Track ids of the box rows, shape (M,) int64 (``None``: the row index).
+
+    Velocities are what the velocity-aware barrier uses (docs/algorithm.md §6.9); the paper's law ignores them.
     """
 
     sphere_centers: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
@@ -95,6 +119,12 @@ class Obstacles:
     box_centers: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
     box_rotations: FloatArray = field(default_factory=lambda: np.zeros((0, 3, 3)))
     box_half_extents: FloatArray = field(default_factory=lambda: np.zeros((0, 3)))
+    capsule_velocities_A: FloatArray | None = None
+    capsule_velocities_B: FloatArray | None = None
+    box_velocities: FloatArray | None = None
+    sphere_ids: IntArray | None = None
+    capsule_ids: IntArray | None = None
+    box_ids: IntArray | None = None
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -119,12 +149,21 @@ class Obstacles:
         set_(self, "box_centers", _rows(self.box_centers, 3, "box_centers"))
         set_(self, "box_rotations", _rotations(self.box_rotations))
         set_(self, "box_half_extents", _rows(self.box_half_extents, 3, "box_half_extents"))
-        _same(
-            "box", self.box_centers.shape[0], box_rotations=self.box_rotations, box_half_extents=self.box_half_extents
-        )
+        m = self.box_centers.shape[0]
+        for name, rows in (("capsule_velocities_A", k), ("capsule_velocities_B", k), ("box_velocities", m)):
+            value = getattr(self, name)
+            set_(self, name, np.zeros((rows, 3)) if value is None else _rows(value, 3, name))
+        for name in ("sphere_ids", "capsule_ids", "box_ids"):
+            if getattr(self, name) is not None:
+                set_(self, name, _ids(getattr(self, name), name))
+        _same("box", m, box_rotations=self.box_rotations, box_half_extents=self.box_half_extents)
+        _same("box", m, box_velocities=self.box_velocities, box_ids=self.box_ids)
         _same("sphere", n, sphere_radii=self.sphere_radii, sphere_velocities=self.sphere_velocities)
+        _same("sphere", n, sphere_ids=self.sphere_ids)
         _same("plane", p, plane_normals=self.plane_normals, plane_influence=self.plane_influence)
         _same("capsule", k, capsule_B=self.capsule_B, capsule_radii=self.capsule_radii)
+        _same("capsule", k, capsule_velocities_A=self.capsule_velocities_A, capsule_ids=self.capsule_ids)
+        _same("capsule", k, capsule_velocities_B=self.capsule_velocities_B)
 
     # -- constructors ---------------------------------------------------------------------------
     @classmethod
@@ -143,11 +182,17 @@ class Obstacles:
         box_centers: FloatArray | None = None,
         box_rotations: FloatArray | None = None,
         box_half_extents: FloatArray | None = None,
+        capsule_velocities_A: FloatArray | None = None,
+        capsule_velocities_B: FloatArray | None = None,
+        box_velocities: FloatArray | None = None,
+        sphere_ids: IntArray | None = None,
+        capsule_ids: IntArray | None = None,
+        box_ids: IntArray | None = None,
     ) -> Obstacles:
         """Build without validation, for internal producers whose arrays are float64 with consistent shapes.
 
         Perception makes one of these per control tick; validation would cost ~14 us of the tick. Boxes left
-        out (``None``) mean no boxes (shared read-only empty arrays).
+        out (``None``) mean no boxes (shared empty arrays); velocities left out are zeros, ids the row index.
         """
         obj = object.__new__(cls)
         set_ = object.__setattr__
@@ -164,6 +209,13 @@ class Obstacles:
         set_(obj, "box_centers", _NO_ROWS3 if box_centers is None else box_centers)
         set_(obj, "box_rotations", _NO_ROWS33 if box_rotations is None else box_rotations)
         set_(obj, "box_half_extents", _NO_ROWS3 if box_half_extents is None else box_half_extents)
+        k, m = capsule_A.shape[0], obj.box_centers.shape[0]
+        set_(obj, "capsule_velocities_A", _zeros3(k) if capsule_velocities_A is None else capsule_velocities_A)
+        set_(obj, "capsule_velocities_B", _zeros3(k) if capsule_velocities_B is None else capsule_velocities_B)
+        set_(obj, "box_velocities", _zeros3(m) if box_velocities is None else box_velocities)
+        set_(obj, "sphere_ids", sphere_ids)
+        set_(obj, "capsule_ids", capsule_ids)
+        set_(obj, "box_ids", box_ids)
         return obj
 
     @classmethod
@@ -181,22 +233,28 @@ class Obstacles:
         )
 
     def with_spheres(self, centers: ArrayLike, radii: ArrayLike, velocities: ArrayLike | None = None) -> Obstacles:
-        """A copy with the sphere set replaced (centres [m] (N, 3), radii [m] (N,), velocities [m/s])."""
+        """A copy with the sphere set replaced (centres [m] (N, 3), radii [m] (N,), velocities [m/s]); the sphere
+        ids are reset to the row index."""
         return replace(
             self,
             sphere_centers=_rows(centers, 3, "sphere_centers"),
             sphere_radii=_rows(radii, None, "sphere_radii"),
             sphere_velocities=None if velocities is None else _rows(velocities, 3, "sphere_velocities"),
+            sphere_ids=None,
         )
 
-    def with_boxes(self, centers: ArrayLike, rotations: ArrayLike, half_extents: ArrayLike) -> Obstacles:
+    def with_boxes(
+        self, centers: ArrayLike, rotations: ArrayLike, half_extents: ArrayLike, velocities: ArrayLike | None = None
+    ) -> Obstacles:
         """A copy with the box set replaced (centres [m] (M, 3), world-from-box rotations (M, 3, 3), half extents
-        [m] (M, 3))."""
+        [m] (M, 3), centre velocities [m/s] (M, 3) or None for zeros); the box ids are reset to the row index."""
         return replace(
             self,
             box_centers=_rows(centers, 3, "box_centers"),
             box_rotations=_rotations(rotations),
             box_half_extents=_rows(half_extents, 3, "box_half_extents"),
+            box_velocities=None if velocities is None else _rows(velocities, 3, "box_velocities"),
+            box_ids=None,
         )
 
     # -- properties -----------------------------------------------------------------------------
@@ -257,6 +315,10 @@ class Obstacles:
             & (self.box_half_extents >= 0.0).all(axis=1)
             & proper_rotations(self.box_rotations)
         )
+        assert self.capsule_velocities_A is not None and self.capsule_velocities_B is not None
+        assert self.box_velocities is not None
+        c_ok &= np.isfinite(self.capsule_velocities_A).all(axis=1) & np.isfinite(self.capsule_velocities_B).all(axis=1)
+        b_ok &= np.isfinite(self.box_velocities).all(axis=1)
         dropped = int((~s_ok).sum() + (~p_ok).sum() + (~c_ok).sum() + (~b_ok).sum())
         if dropped == 0 and np.allclose(nrm, 1.0):
             return self, 0
@@ -275,6 +337,12 @@ class Obstacles:
             box_centers=self.box_centers[b_ok],
             box_rotations=self.box_rotations[b_ok],
             box_half_extents=self.box_half_extents[b_ok],
+            capsule_velocities_A=self.capsule_velocities_A[c_ok],
+            capsule_velocities_B=self.capsule_velocities_B[c_ok],
+            box_velocities=self.box_velocities[b_ok],
+            sphere_ids=None if self.sphere_ids is None else self.sphere_ids[s_ok],
+            capsule_ids=None if self.capsule_ids is None else self.capsule_ids[c_ok],
+            box_ids=None if self.box_ids is None else self.box_ids[b_ok],
         )
         return clean, dropped
 

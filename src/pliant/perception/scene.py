@@ -220,14 +220,14 @@ class ObstacleScene:
             centers[self._n_tr :, 2] += self._human_floor
             vel[self._n_tr :] = hv
         k = len(self._capsules)
-        mid = np.empty((k, 3))
+        mid, cap_v = np.empty((k, 3)), np.empty((k, 3))
         for i, tr in enumerate(self._capsules):
-            mid[i] = tr.motion.state(t)[0]
+            mid[i], cap_v[i] = tr.motion.state(t)
         mid += self._cap_offsets
         half = 0.5 * self._segments
-        box_c = np.empty((len(self._boxes), 3))
+        box_c, box_v = np.empty((len(self._boxes), 3)), np.empty((len(self._boxes), 3))
         for i, tr in enumerate(self._boxes):
-            box_c[i] = tr.motion.state(t)[0]
+            box_c[i], box_v[i] = tr.motion.state(t)
         box_c += self._box_offsets
         pl = self._plane
         assert pl.plane_influence is not None
@@ -245,6 +245,9 @@ class ObstacleScene:
             box_rotations=self._box_rot,
             box_half_extents=self._box_half,
             timestamp=float(t),
+            capsule_velocities_A=cap_v,  # tracks translate: both endpoints move with the motion point
+            capsule_velocities_B=cap_v,
+            box_velocities=box_v,
         )
 
     def perceived(self, t: float, truth: Obstacles | None = None) -> Obstacles:
