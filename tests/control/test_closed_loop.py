@@ -108,5 +108,7 @@ def test_nan_obstacle_rows_are_dropped_and_counted(make_loop):
     )
     log = run_closed_loop(ctrl, plant, 0.5, world=lambda t: WorldSample(bad))
     assert np.all(np.isfinite(log["tau_cmd"]))
-    assert np.all(log["dropped"] == 2)
+    # the estimator skips and counts them (they open no track); the avoidance sees the one good sphere
+    assert ctrl.estimator is not None and ctrl.estimator.frame_bad_rows == 2 and ctrl.estimator.n_tracks == 1
+    assert np.all(log["dropped"] == 0)
     assert np.all(log["flags"].astype(int) & SafetyFlag.OBSTACLES_DROPPED)

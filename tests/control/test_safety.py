@@ -86,7 +86,7 @@ def test_missed_cycles_latch_after_the_configured_count():
 
 
 def test_stale_obstacles_grow_and_pause():
-    layer = SafetyLayer(SafetyParams(obstacle_speed_bound=2.0, stale_timeout=0.5), LIMITS, DT)
+    layer = SafetyLayer(SafetyParams(obstacle_inflation="age", obstacle_speed_bound=2.0, stale_timeout=0.5), LIMITS, DT)
     obs = Obstacles(sphere_centers=[[0.5, 0, 0.5]], sphere_radii=[0.1], timestamp=1.0)
     fresh, pause, flags = layer.filter_obstacles(obs, 1.0)
     assert fresh.sphere_radii[0] == 0.1 and not pause and flags == 0
@@ -100,7 +100,7 @@ def test_stale_obstacles_grow_and_pause():
 
 def test_a_time_stamp_from_the_future_ages_from_its_arrival():
     """A reused observation stamped later than it arrived must still age (else it would never go stale)."""
-    layer = SafetyLayer(SafetyParams(obstacle_speed_bound=2.0, stale_timeout=0.5), LIMITS, DT)
+    layer = SafetyLayer(SafetyParams(obstacle_inflation="age", obstacle_speed_bound=2.0, stale_timeout=0.5), LIMITS, DT)
     obs = Obstacles(sphere_centers=[[0.5, 0, 0.5]], sphere_radii=[0.1], timestamp=1e6)
     view = layer.filter_obstacles(obs, 1.6, received=1.0)
     assert view.pause and view.obstacles.sphere_radii[0] == pytest.approx(0.1 + 2.0 * 0.6)

@@ -52,7 +52,7 @@ def test_plausible_box_observations_are_accepted(obstacles: Obstacles) -> None:
 
 
 def test_stale_boxes_grow_by_the_speed_bound() -> None:
-    layer = SafetyLayer(SafetyParams(obstacle_speed_bound=2.0, stale_timeout=0.5), LIMITS, DT)
+    layer = SafetyLayer(SafetyParams(obstacle_inflation="age", obstacle_speed_bound=2.0, stale_timeout=0.5), LIMITS, DT)
     ob = _box(timestamp=1.0)
     view = layer.filter_obstacles(ob, 1.1)
     np.testing.assert_allclose(view.obstacles.box_half_extents, [[0.1 + 0.2] * 3])

@@ -13,6 +13,7 @@ from pliant.control.params import ControllerParams, SafetyParams
 from pliant.dmp.demonstration import Demonstration
 from pliant.dmp.params import DMPParams
 from pliant.dmp.virtual import VirtualDMP
+from pliant.estimation.params import EstimatorParams
 from pliant.geometry.obstacles import Obstacles
 from pliant.robot.description import Q_START
 from pliant.robot.model import RobotModel
@@ -40,10 +41,18 @@ def build_loop(
     params: ControllerParams | None = None,
     safety: SafetyParams | None = None,
     plant: PlantOptions | None = None,
+    estimator: EstimatorParams | None = EstimatorParams(),  # noqa: B008 (frozen)
 ) -> tuple[Controller, MuJoCoPlant]:
-    """(controller, plant) for the reaching task, reset at Q_START (copy of tests/control ``make_loop``)."""
+    """(controller, plant) for the reaching task, reset at Q_START (copy of tests/control ``make_loop``).
+
+    ``estimator=None`` pins the path without the obstacle estimator (observations used as received, aged by the
+    ``"age"`` rule, docs/algorithm.md §7.3); the default is the controller's (the estimator with uncertainty
+    inflation, §9).
+    """
     dmp = VirtualDMP.learn(demo, DMPParams())
-    ctrl = Controller(robot, dmp, params, avoidance=avoidance or AvoidanceParams(), safety=safety, dt=control_dt)
+    ctrl = Controller(
+        robot, dmp, params, avoidance=avoidance or AvoidanceParams(), safety=safety, dt=control_dt, estimator=estimator
+    )
     mj = MuJoCoPlant(SceneBuilder(plant or PlantOptions()).compile(), control_dt, robot.description.joint_names)
     mj.reset(Q_START)
     ctrl.reset(mj.read())

@@ -30,7 +30,15 @@ settings_ctrl = settings(max_examples=50, deadline=None, derandomize=True, datab
 
 @pytest.fixture(scope="module")
 def ctrl(robot, reach_demo):
+    """The default controller: the obstacle estimator with uncertainty inflation (docs/algorithm.md §9)."""
     return Controller(robot, VirtualDMP.learn(reach_demo, DMPParams()), avoidance=AvoidanceParams(), dt=DT)
+
+
+@pytest.fixture(scope="module")
+def ctrl_raw(robot, reach_demo):
+    """Without the estimator: the avoidance kernel sees the observation's own rows (docs/algorithm.md §6.8)."""
+    dmp = VirtualDMP.learn(reach_demo, DMPParams())
+    return Controller(robot, dmp, avoidance=AvoidanceParams(), dt=DT, estimator=None)
 
 
 def _state(t, q=None, dq=None):
@@ -101,17 +109,8 @@ def test_nonfinite_time_stamp_faults_in_one_cycle(ctrl, value):
     assert out.flags & SafetyFlag.FAULT
 
 
-@settings_ctrl
-@given(
-    field=st.sampled_from(["center", "radius", "velocity"]),
-    n_bad=st.integers(1, 4),
-    coord=st.integers(0, 2),
-    value=st.sampled_from([*NONFINITE, -1e308, -1.0]),
-)
-def test_bad_obstacle_rows_are_dropped_counted_and_ignored(ctrl, field, n_bad, coord, value):
-    """Non-finite (or negative-radius) rows: dropped, counted, and tau equals the clean run's to 1e-12 Nm."""
-    clean = _start(ctrl)
-    clean = ctrl.step(_state(2 * DT), _good_obstacles())
+def _with_bad_rows(field, n_bad, coord, value):
+    """The good observation plus ``n_bad`` rows 0.1 m beside the good sphere with ``value`` in ``field``."""
     centers = np.tile(GOOD_CENTER + np.array([0.0, 0.1, 0.0]), (n_bad, 1))
     radii = np.full(n_bad, 0.05)
     vel = np.zeros((n_bad + 1, 3))
@@ -121,12 +120,12 @@ def test_bad_obstacle_rows_are_dropped_counted_and_ignored(ctrl, field, n_bad, c
         centers[:, coord] = value
     elif field == "radius":
         radii[:] = value
-    else:
+    elif field == "velocity":
         if value in (-1e308, -1.0):
             value = np.inf
         vel[1:, coord] = value
     good = _good_obstacles()
-    bad = Obstacles(
+    return Obstacles(
         sphere_centers=np.vstack([GOOD_CENTER, centers]),
         sphere_radii=np.concatenate([[GOOD_RADIUS], radii]),
         sphere_velocities=vel,
@@ -134,8 +133,67 @@ def test_bad_obstacle_rows_are_dropped_counted_and_ignored(ctrl, field, n_bad, c
         plane_normals=good.plane_normals,
         plane_influence=good.plane_influence,
     )
+
+
+#: The strategies of a bad row (``field`` is each test's own).
+BAD_ROWS = {
+    "n_bad": st.integers(1, 4),
+    "coord": st.integers(0, 2),
+    "value": st.sampled_from([*NONFINITE, -1e308, -1.0]),
+}
+
+
+@settings_ctrl
+@given(field=st.sampled_from(["center", "radius"]), **BAD_ROWS)
+def test_bad_obstacle_rows_are_dropped_counted_and_ignored(ctrl, field, n_bad, coord, value):
+    """Non-finite (or negative-radius) rows, the default path: the estimator skips and counts them (they open no
+    track; flag OBSTACLES_DROPPED), the avoidance sees the estimate's one good row, and tau equals the clean run's to
+    1e-12 Nm."""
+    _start(ctrl)
+    clean = ctrl.step(_state(2 * DT), _good_obstacles())
+    _start(ctrl)
+    out = ctrl.step(_state(2 * DT), _with_bad_rows(field, n_bad, coord, value))
+    est = ctrl.estimator
+    assert est is not None
+    assert est.frame_bad_rows == n_bad and est.bad_rows == n_bad  # counted
+    assert est.n_tracks == 1 and est.tracks_opened == 1  # dropped: only the good sphere is tracked
+    assert out.avoidance is not None and out.avoidance.dropped == 0  # the kernel never saw them
+    assert out.flags & SafetyFlag.OBSTACLES_DROPPED and not out.flags & SafetyFlag.FAULT
+    assert out.obstacles_rejected == 0  # rows, not the whole observation
+    np.testing.assert_allclose(out.tau_cmd, clean.tau_cmd, rtol=0, atol=1e-12)
+
+
+@settings_ctrl
+@given(**BAD_ROWS)
+def test_a_non_finite_measured_velocity_never_reaches_the_torque(ctrl, n_bad, coord, value):
+    """The default path: the estimator does not use measured velocities (it estimates its own, docs/algorithm.md
+    §9.2), so a row whose velocity is NaN/inf but whose centre and radius are good is a good position measurement:
+    it is tracked (dropping a body that is there would be the unsafe choice), and the bad velocity has no effect:
+    tau equals the run with the same rows and zero velocities, to 1e-12 Nm."""
+    bad = _with_bad_rows("velocity", n_bad, coord, value)
+    zero = _with_bad_rows("none", n_bad, coord, value)
+    _start(ctrl)
+    ref = ctrl.step(_state(2 * DT), zero)
     _start(ctrl)
     out = ctrl.step(_state(2 * DT), bad)
+    est = ctrl.estimator
+    assert est is not None and est.n_tracks == 1 + n_bad and est.bad_rows == 0
+    assert np.all(np.isfinite(est.estimate.obstacles.sphere_velocities))
+    assert not out.flags & SafetyFlag.FAULT and out.obstacles_rejected == 0
+    np.testing.assert_allclose(out.tau_cmd, ref.tau_cmd, rtol=0, atol=1e-12)
+
+
+@settings_ctrl
+@given(field=st.sampled_from(["center", "radius", "velocity"]), **BAD_ROWS)
+def test_bad_obstacle_rows_are_dropped_by_the_kernel_without_the_estimator(ctrl_raw, field, n_bad, coord, value):
+    """The path without the estimator (the avoidance kernel's own row check, docs/algorithm.md §6.8): non-finite or
+    negative-radius rows, and rows with a non-finite velocity (the velocity-aware barrier reads it), are dropped
+    and counted by the kernel, and tau equals the clean run's to 1e-12 Nm."""
+    _start(ctrl_raw)
+    clean = ctrl_raw.step(_state(2 * DT), _good_obstacles())
+    _start(ctrl_raw)
+    out = ctrl_raw.step(_state(2 * DT), _with_bad_rows(field, n_bad, coord, value))
+    assert ctrl_raw.estimator is None
     assert out.avoidance is not None
     assert out.avoidance.dropped == n_bad
     assert out.flags & SafetyFlag.OBSTACLES_DROPPED and not out.flags & SafetyFlag.FAULT

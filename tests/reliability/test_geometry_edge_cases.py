@@ -76,7 +76,11 @@ def test_two_coincident_spheres_act_exactly_like_one(loop_factory):
 
 
 def test_zero_radius_sphere_distance_matches_point_segment_formula(loop_factory, geo):
-    ctrl, plant = loop_factory()
+    # The kernel's geometry seen through the controller: pinned to the path without the estimator, where the
+    # avoidance sees the observation itself (fresh every tick: no inflation), so its distance is the exact
+    # point-segment distance. With the estimator the radius would carry min(2 sigma, 0.2 m) of inflation.
+    ctrl, plant = loop_factory(estimator=None)
+    assert ctrl.estimator is None
     obs = sphere(NEAR, 0.0)
     qs = []
 
@@ -98,7 +102,10 @@ def test_sphere_centred_on_a_capsule_axis(loop_factory, geo, capsule):
     """Centre exactly on the axis (the normal is undefined there): the fallback keeps everything finite."""
     c, _, rc = capsule_frame(geo, Q_START, capsule)
     obs = sphere(c, 0.01)
-    ctrl, plant = loop_factory()
+    # geometry seen through the controller (the exact depth of the first tick): pinned to the path without the
+    # estimator, whose inflation would add min(2 sigma, 0.2 m) to the radius
+    ctrl, plant = loop_factory(estimator=None)
+    assert ctrl.estimator is None
     outs = run(ctrl, plant, 0.5, lambda t, p: obs)
     taus = torque_series(outs)
     assert np.all(np.isfinite(taus))

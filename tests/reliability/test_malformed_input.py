@@ -172,7 +172,8 @@ def test_a_missing_obstacle_message_reuses_the_last_one_as_stale(ctrl):
     for k in range(2, 700):
         out = ctrl.step(_state(k * DT), None)
         assert out.avoidance is not None
-        # The sphere is still seen, and inflated by 2 m/s times its age: it appears closer than at first.
+        # The sphere is still seen, its radius grown by 2 sigma, sigma the estimate's position std, which grows
+        # with the time since the frame (docs/algorithm.md §9.4): it appears closer than at first.
         assert out.avoidance.d_min < first.avoidance.d_min
     assert out is not None and out.flags & SafetyFlag.OBSTACLES_STALE and out.flags & SafetyFlag.DMP_PAUSED
     x_paused = ctrl.dmp.reference.x
@@ -288,11 +289,45 @@ def test_a_bad_observation_is_rejected_not_stored_and_never_faults(ctrl, bad):
     assert out.obstacles_rejected == 1 and ctrl.obstacles_rejected == 1
     assert np.all(np.isfinite(out.tau_cmd))
     assert out.avoidance is not None and out.avoidance.closest[1] == "sphere"  # the good sphere, 1 ms older
-    assert out.avoidance.d_min == pytest.approx(first.avoidance.d_min - 2.0 * 0.001, abs=1e-4)
+    # Not stored: the estimator (the default path) holds the one good track, at the good sphere's centre, and the
+    # bad observation opened nothing (the 2001-row one would open 2001 tracks, the 1e308 one a track at 1e308 m).
+    est = ctrl.estimator
+    assert est is not None and est.n_tracks == 1 and est.tracks_opened == 1
+    np.testing.assert_array_equal(est.estimate.obstacles.sphere_centers[0], CENTER)
+    # Seen 1 ms older: the radius grows by 2 sigma (docs/algorithm.md §9.4); the new track's position variance
+    # after tau seconds without a frame is r^2 + tau^2 sigma_v0^2 + q tau^3 / 3 (its velocity starts at 0).
+    k = ctrl.safety.params.inflation_sigmas
+    growth = k * (_track_sigma(est.params, 0.001) - _track_sigma(est.params, 0.0))  # 0.1 mm
+    assert out.avoidance.d_min == pytest.approx(first.avoidance.d_min - growth, abs=1e-9)
     later = ctrl.step(_state(0.003), None)
     assert not later.faulted and later.obstacles_rejected == 1
     assert later.avoidance is not None and later.avoidance.closest[1] == "sphere"
     assert np.all(np.isfinite(later.tau_cmd))
+    assert est.n_tracks == 1
+
+
+def _track_sigma(prm, tau):
+    """Predicted position std [m] of a track opened by one frame, ``tau`` [s] after it (docs/algorithm.md §9.3)."""
+    return float(
+        np.sqrt(prm.measurement_std**2 + tau**2 * prm.initial_velocity_std**2 + prm.process_noise * tau**3 / 3)
+    )
+
+
+def test_a_bad_observation_is_rejected_on_the_age_path_too(robot, reach_demo):
+    """The "age" switch (no estimator): the good sphere stays in force and is seen 1 ms older, grown by
+    obstacle_speed_bound x 1 ms = 2 mm (docs/algorithm.md §7.3)."""
+    c = Controller(
+        robot, VirtualDMP.learn(reach_demo, DMPParams()), avoidance=AvoidanceParams(), dt=DT,
+        safety=SafetyParams(obstacle_inflation="age"),
+    )  # fmt: skip
+    assert c.estimator is None
+    c.reset(_state(0.0))
+    first = c.step(_state(0.001), sphere(CENTER, 0.05, timestamp=0.001))
+    out = c.step(_state(0.002), HUGE_CAPSULE)
+    assert out.flags & SafetyFlag.OBSTACLES_DROPPED and out.obstacles_rejected == 1 and not out.faulted
+    assert out.avoidance is not None and out.avoidance.closest[1] == "sphere"
+    bound = c.safety.params.obstacle_speed_bound
+    assert out.avoidance.d_min == pytest.approx(first.avoidance.d_min - bound * 0.001, abs=1e-9)
 
 
 def test_a_bad_observation_before_any_good_one_leaves_the_cell_empty(ctrl):

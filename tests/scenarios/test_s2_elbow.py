@@ -31,7 +31,8 @@ def test_s2_elbow_clearance_margin_and_goal(s2_runs):
 @pytest.mark.xfail(
     strict=True,
     reason="default k_v = tau0: the flange leaves its obstacle-free path by 0.354 m while the sphere is in range "
-    "(elbow 0.397 m); issue 10 adds a nullspace-first split (docs/decisions.md)",
+    "(elbow 0.397 m); measured with controller.obstacle_split=nullspace_first 0.309 m (the self-motion is used up "
+    "at t ~ 12 s), and 0.067 m even with the DMP share forced to 0 (docs/decisions.md, nullspace-first split)",
 )
 def test_s2_flange_stays_within_its_bound_while_the_elbow_avoids(s2_runs):
     default, _ = s2_runs

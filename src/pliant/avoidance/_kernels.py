@@ -4,6 +4,8 @@ One pass over every (capsule, obstacle) pair computes the signed distance, its w
 normal, and accumulates ``S' = Σ (w_i/W_j)(1/d̃_ij - 1/ρ)`` and ``G = Σ (w_i/W_j) (∂d̃_ij/∂d') s_j
 (∂d_ij/∂q) / d̃_ij²``; then ``m = ρ / (1 + ρ S'/N)`` and ``q̇_c = m² G / N`` (eqs. 11-13, docs/algorithm.md
 §6.3-6.4), and :func:`~pliant.avoidance.law.apply_law` gives q̇_obs (eq. 14) and ``v_obs = J q̇_obs`` (eq. 6).
+The same coefficients chain each pair's ``∂d_ij/∂t = -nᵀ v_Q`` (the obstacle witness point's velocity) into the
+metric's explicit time rate ``∂m/∂t`` (the velocity-aware barrier, docs/algorithm.md §6.9).
 
 The kernel takes four named structures (:class:`CapsuleSet`, :class:`ObstacleRows`, :class:`KernelParams`,
 :class:`Workspace`); the last two are allocated once by ``AvoidanceField`` and reused every tick, so a tick
@@ -68,7 +70,7 @@ class CapsuleSet(NamedTuple):
 
 class ObstacleRows(NamedTuple):
     """The obstacle arrays of ``Obstacles`` as given (rows may be invalid; the kernel skips and counts them); the
-    three box arrays packed as ``box_rows`` (M, 15), see :data:`BOX_WIDTH`."""
+    four box arrays packed as ``box_rows`` (M, 18), see :data:`BOX_WIDTH`. Velocities [m/s] feed ∂m/∂t."""
 
     sphere_centers: FloatArray
     sphere_radii: FloatArray
@@ -79,12 +81,15 @@ class ObstacleRows(NamedTuple):
     capsule_A: FloatArray
     capsule_B: FloatArray
     capsule_radii: FloatArray
+    capsule_velocities_A: FloatArray
+    capsule_velocities_B: FloatArray
     box_rows: FloatArray
 
 
-#: Columns of ``ObstacleRows.box_rows``: centre [m], world-from-box rotation (row-major), half extents [m]. One
-#: array instead of three because each array argument costs ~0.15 µs of the call, also when it has no rows.
-BOX_CENTER, BOX_ROTATION, BOX_HALF, BOX_WIDTH = 0, 3, 12, 15
+#: Columns of ``ObstacleRows.box_rows``: centre [m], world-from-box rotation (row-major), half extents [m], centre
+#: velocity [m/s]. One array instead of four because each array argument costs ~0.15 µs of the call, also when it
+#: has no rows.
+BOX_CENTER, BOX_ROTATION, BOX_HALF, BOX_VELOCITY, BOX_WIDTH = 0, 3, 12, 15, 18
 
 
 class KernelParams(NamedTuple):
@@ -98,6 +103,9 @@ class KernelParams(NamedTuple):
         soft: Soft saturation. max_task_speed: Bound on ``‖v_obs,P‖`` [m/s] (inf: none).
         velocity_bound: ``velocity_fraction * limit`` [rad/s], (n,).
         self_pairs: Self-collision pairs ``(a, b, column)`` (0-based capsules, self column), int64 (P, 3).
+        velocity_aware: Add the velocity-aware compensation to the law (docs/algorithm.md §6.9).
+        velocity_gain: γ of the class-K function ``α(m) = γ m`` [1/s].
+        velocity_lambda: λ_v, the compensation divides by ``max(‖q̇_c‖², λ_v²)`` [m/rad].
     """
 
     rho: float
@@ -113,6 +121,9 @@ class KernelParams(NamedTuple):
     max_task_speed: float
     velocity_bound: FloatArray
     self_pairs: NDArray[np.int64]
+    velocity_aware: bool
+    velocity_gain: float
+    velocity_lambda: float
 
 
 class Workspace(NamedTuple):
@@ -155,6 +166,7 @@ class KernelStats(NamedTuple):
     dropped: int
     n_valid: int
     n_eff: float
+    dm_dt: float
 
 
 @njit(cache=True)
@@ -186,12 +198,13 @@ def _finite3(a, j):  # pragma: no cover - jitted
 
 
 @njit(cache=True)
-def pack_boxes(centers, rotations, half_extents, out):  # pragma: no cover - jitted
-    """Write ``ObstacleRows.box_rows`` (M, 15) from the three ``Obstacles`` box arrays (the caller checks shapes)."""
+def pack_boxes(centers, rotations, half_extents, velocities, out):  # pragma: no cover - jitted
+    """Write ``ObstacleRows.box_rows`` (M, 18) from the four ``Obstacles`` box arrays (the caller checks shapes)."""
     for j in range(out.shape[0]):
         for k in range(3):
             out[j, BOX_CENTER + k] = centers[j, k]
             out[j, BOX_HALF + k] = half_extents[j, k]
+            out[j, BOX_VELOCITY + k] = velocities[j, k]
             for m in range(3):
                 out[j, BOX_ROTATION + 3 * k + m] = rotations[j, k, m]
 
@@ -203,7 +216,7 @@ def _rot(bx, j, a, b):  # pragma: no cover - jitted
 
 @njit(cache=True)
 def _box_row_ok(bx, j):  # pragma: no cover - jitted
-    """``Obstacles.sanitized``'s test of box row j: finite, half extents >= 0, ``R^T R = I`` to
+    """``Obstacles.sanitized``'s test of box row j: finite (velocity included), half extents >= 0, ``R^T R = I`` to
     ``ROTATION_TOLERANCE`` and ``det R > 0``."""
     for k in range(BOX_WIDTH):
         if not math.isfinite(bx[j, k]):
@@ -264,6 +277,7 @@ def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cove
     sc, sr, sv = obs.sphere_centers, obs.sphere_radii, obs.sphere_velocities
     pp, pn, pinf = obs.plane_points, obs.plane_normals, obs.plane_influence
     ca, cb, cr = obs.capsule_A, obs.capsule_B, obs.capsule_radii
+    cva, cvb = obs.capsule_velocities_A, obs.capsule_velocities_B
     boxes = obs.box_rows
     spairs, wcol, prev, acc = prm.self_pairs, work.column_weight, work.prev_normals, work.acc
     ns, npl, nk, nsp = sc.shape[0], pp.shape[0], ca.shape[0], spairs.shape[0]
@@ -285,6 +299,7 @@ def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cove
     for i in range(C):
         W += w[i]
     S = 0.0
+    T = 0.0  # Σ coef ∂d_ij/∂t: ∂m/∂t = m² T / N, chained like q̇_c (docs/algorithm.md §6.9)
     nvalid = 0
     dropped = 0
     best, bi, bj = math.inf, -1, -1
@@ -300,10 +315,14 @@ def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cove
     for row in range(no + nsp):
         kind, i0, i1, ib, wsum, pscale, jb = _CAPSULE, 0, C, -1, W, scale, 0
         ox = oy = oz = bx = by = bz = ro = pnx = pny = pnz = 0.0
+        # velocity of the obstacle's witness point [m/s]: a sphere's or box centre's, a capsule's endpoints
+        # (interpolated at t_b below); planes and the robot's own capsules have none (their rate is via q)
+        vax = vay = vaz = vbx = vby = vbz = 0.0
         if row < ns:
             kind, j = _SPHERE, row
             ok = _finite3(sc, j) and _finite3(sv, j) and math.isfinite(sr[j]) and sr[j] >= 0.0
             ox, oy, oz, ro = sc[j, 0], sc[j, 1], sc[j, 2], sr[j]
+            vax, vay, vaz = sv[j, 0], sv[j, 1], sv[j, 2]
         elif row < ns + npl:
             kind, jp, j = _PLANE, row - ns, row
             nn = math.sqrt(pn[jp, 0] ** 2 + pn[jp, 1] ** 2 + pn[jp, 2] ** 2)
@@ -316,12 +335,15 @@ def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cove
         elif row < ns + npl + nk:
             jk, j = row - ns - npl, row
             ok = _finite3(ca, jk) and _finite3(cb, jk) and math.isfinite(cr[jk]) and cr[jk] >= 0.0
+            ok = ok and _finite3(cva, jk) and _finite3(cvb, jk)
             ox, oy, oz, bx, by, bz = ca[jk, 0], ca[jk, 1], ca[jk, 2], cb[jk, 0], cb[jk, 1], cb[jk, 2]
             ro = cr[jk]
+            vax, vay, vaz, vbx, vby, vbz = cva[jk, 0], cva[jk, 1], cva[jk, 2], cvb[jk, 0], cvb[jk, 1], cvb[jk, 2]
         elif row < no:
             kind, jb, j = _BOX, row - ns - npl - nk, row
             ok = _box_row_ok(boxes, jb)
             pscale = rho / prm.box_influence
+            vax, vay, vaz = boxes[jb, BOX_VELOCITY], boxes[jb, BOX_VELOCITY + 1], boxes[jb, BOX_VELOCITY + 2]
         else:
             p = row - no
             ok, j = True, no + spairs[p, 2]
@@ -336,6 +358,7 @@ def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cove
             # (sphere and capsule witnesses are written out here, not taken from geometry.distances, so that the
             # previous normal is read only when the witness points coincide: 35 µs at 1000 spheres)
             t_b = 0.0
+            wvx, wvy, wvz = vax, vay, vaz  # the obstacle witness point's velocity [m/s]
             ax, ay, az = A[i, 0], A[i, 1], A[i, 2]
             ux, uy, uz = B[i, 0] - ax, B[i, 1] - ay, B[i, 2] - az
             if kind == _PLANE:
@@ -352,6 +375,8 @@ def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cove
                 else:
                     t, t_b = segment_segment_st(ax, ay, az, B[i, 0], B[i, 1], B[i, 2], ox, oy, oz, bx, by, bz)
                     vx, vy, vz = bx - ox, by - oy, bz - oz
+                    u_b = 1.0 - t_b
+                    wvx, wvy, wvz = u_b * vax + t_b * vbx, u_b * vay + t_b * vby, u_b * vaz + t_b * vbz
                     wx = ax + t * ux - (ox + t_b * vx)
                     wy = ay + t * uy - (oy + t_b * vy)
                     wz = az + t * uz - (oz + t_b * vz)
@@ -374,6 +399,8 @@ def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cove
             if gc != 0.0:
                 coef = wf * gc * pscale
                 _acc(acc, i, t, nx, ny, nz, coef)
+                # ∂d/∂t = -nᵀ v_Q (envelope theorem; n points from the obstacle to the capsule)
+                T -= coef * (nx * wvx + ny * wvy + nz * wvz)
                 if ib >= 0:  # capsule ib's witness moves with q too: it enters with the opposite sign
                     _acc(acc, ib, t_b, nx, ny, nz, -coef)
                 prev[j, i, 0], prev[j, i, 1], prev[j, i, 2] = nx, ny, nz
@@ -394,15 +421,20 @@ def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cove
                 g += caps.J_A[i, r, k] * acc[2 * i, r] + caps.J_B[i, r, k] * acc[2 * i + 1, r]
             G[k] += g
     neff = max(prm.slots, float(nvalid))
+    dm_dt = 0.0
     if neff > 0.0:
         m = rho / (1.0 + rho * S / neff)
         f = m * m / neff
         for k in range(n):
             G[k] *= f
+        dm_dt = f * T
     else:
         m = rho
     dq, v = work.dq_obs, work.v_obs
-    printed, sat = apply_law(G, m, rho, prm.kappa, prm.law, prm.lambda_c, prm.velocity_bound, dq)
+    printed, sat = apply_law(
+        G, m, rho, prm.kappa, prm.law, prm.lambda_c, prm.velocity_bound, dq,
+        dm_dt, prm.velocity_aware, prm.velocity_gain, prm.velocity_lambda,
+    )  # fmt: skip
     for r in range(6):
         vr = 0.0
         for k in range(n):
@@ -415,4 +447,4 @@ def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cove
         for r in range(6):
             v[r] *= f
         sat = True
-    return m, best, bi, bj, printed, sat, best <= 0.0, dropped, nvalid, neff
+    return m, best, bi, bj, printed, sat, best <= 0.0, dropped, nvalid, neff, dm_dt

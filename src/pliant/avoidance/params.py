@@ -45,6 +45,15 @@ class AvoidanceParams:
             ``q̇_obs`` is not). ``None`` (default) turns it off. 0.4 m/s keeps the flange ≤ 0.5 m/s after an
             obstacle teleports next to capsules C5/C6, but not C1–C4 (the DMP's own return speed) and it slows
             the escape from a sphere spawned inside the elbow past 1 s (docs/decisions.md, catalogue #3, #18).
+        velocity_aware: Velocity-aware barrier (docs/algorithm.md §6.9, beyond the paper): the obstacle velocities
+            give the metric's explicit time rate ∂m/∂t, and when the obstacles shrink m faster than
+            ``α(m) = velocity_gain · m`` allows, ``max(0, -∂m/∂t - α(m)) q̇_c / max(‖q̇_c‖², λ_v²)`` is added to
+            the law's q̇_obs (before the uniform saturation). Off: the law of eq. (14) alone, bit for bit.
+        velocity_gain: γ of the class-K function ``α(m) = γ m`` [1/s]: how fast the obstacles may shrink the
+            metric before the robot's motion cancels them. 0 (default): cancel every approach; at 0.3-1 m/s
+            γ = 0.5 leaves most of the approach to B' and γ = 2 never acts (docs/decisions.md).
+        velocity_lambda: λ_v, lower bound on ``‖q̇_c‖`` in the compensation's division [m/rad]: a witness point
+            that hardly moves with q gets a bounded compensation.
     """
 
     kappa: float = 8.0
@@ -61,12 +70,20 @@ class AvoidanceParams:
     saturation: Literal["hard", "soft"] = "hard"
     beta: float = 50.0
     max_task_speed: float | None = None
+    velocity_aware: bool = False
+    velocity_gain: float = 0.0
+    velocity_lambda: float = 0.05
 
     def __post_init__(self) -> None:
-        for name in ("kappa", "rho", "d_min", "lambda_c", "velocity_fraction", "beta"):
+        for name in ("kappa", "rho", "d_min", "lambda_c", "velocity_fraction", "beta", "velocity_lambda"):
             value = getattr(self, name)
             if not isinstance(value, int | float) or not math.isfinite(value) or value <= 0.0:
                 raise ConfigError(f"AvoidanceParams.{name}: expected a finite number > 0, got {value!r}")
+        if not isinstance(self.velocity_aware, bool):
+            raise ConfigError(f"AvoidanceParams.velocity_aware: expected a bool, got {self.velocity_aware!r}")
+        g = self.velocity_gain
+        if isinstance(g, bool) or not isinstance(g, int | float) or not math.isfinite(g) or g < 0.0:
+            raise ConfigError(f"AvoidanceParams.velocity_gain: expected a finite number >= 0 [1/s], got {g!r}")
         v = self.max_task_speed
         if v is not None and (not isinstance(v, int | float) or not math.isfinite(v) or v <= 0.0):
             raise ConfigError(f"AvoidanceParams.max_task_speed: expected None or a finite number > 0 [m/s], got {v!r}")

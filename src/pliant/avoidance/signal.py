@@ -45,6 +45,9 @@ class AvoidanceSignal:
         denominator_min: The printed law's ``1 + ξ ||q̇_c||²`` this tick (negative: L would push inwards).
         contact: Any true distance <= 0.
         saturated: q̇_obs was scaled down to the joint velocity bound, or v_obs to the task speed bound.
+        dm_dt: Explicit time rate ∂m/∂t of the metric from the obstacle velocities [m/s] (negative: the
+            obstacles close in; 0 without moving obstacles in the influence zone), computed with the option on
+            or off (docs/algorithm.md §6.9).
     """
 
     m: float
@@ -58,6 +61,7 @@ class AvoidanceSignal:
     denominator_min: float
     contact: bool
     saturated: bool
+    dm_dt: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -131,6 +135,9 @@ class AvoidanceField:
             max_task_speed=math.inf if p.max_task_speed is None else float(p.max_task_speed),
             velocity_bound=np.ascontiguousarray(p.velocity_fraction * self.velocity_limits),
             self_pairs=pairs_arr,
+            velocity_aware=bool(p.velocity_aware),
+            velocity_gain=float(p.velocity_gain),
+            velocity_lambda=float(p.velocity_lambda),
         )
         self._params_args = tuple(prm)
         self._work = Workspace(
@@ -177,6 +184,7 @@ class AvoidanceField:
             ob.sphere_centers, ob.sphere_radii, ob.sphere_velocities,
             ob.plane_points, ob.plane_normals, ob.plane_influence,
             ob.capsule_A, ob.capsule_B, ob.capsule_radii,
+            ob.capsule_velocities_A, ob.capsule_velocities_B,
             boxes,
         )  # fmt: skip  # ObstacleRows order
         return capsules, obstacles, self._params_args, work
@@ -193,7 +201,8 @@ class AvoidanceField:
         Returns:
             The signal; its arrays are fresh copies (the field's buffers are reused next tick).
         """
-        m, d_min, bi, bj, printed, sat, contact, dropped, _, _ = avoidance_kernel(*self.kernel_args(kin, obstacles))
+        stats = avoidance_kernel(*self.kernel_args(kin, obstacles))
+        m, d_min, bi, bj, printed, sat, contact, dropped, _, _, dm_dt = stats
         w = self._work
         return AvoidanceSignal(
             m,
@@ -207,6 +216,7 @@ class AvoidanceField:
             printed,
             contact,
             sat,
+            dm_dt,
         )
 
     def pair_table(self, kin: Kinematics, obstacles: Obstacles) -> PairTable:
@@ -239,28 +249,33 @@ class AvoidanceField:
 
 
 def _box_rows(ob: Obstacles, buffer: FloatArray) -> FloatArray:
-    """The kernel's packed box rows (centre, rotation row-major, half extents), (M, 15), written into ``buffer``
-    when it has M rows (else into a new array); ~1 µs, only with boxes.
+    """The kernel's packed box rows (centre, rotation row-major, half extents, centre velocity), (M, 18), written
+    into ``buffer`` when it has M rows (else into a new array); ~1 µs, only with boxes.
 
     Raises:
-        ShapeError: the three box arrays do not have matching (M, 3), (M, 3, 3), (M, 3) float64 shapes (an
+        ShapeError: the four box arrays do not have matching (M, 3), (M, 3, 3), (M, 3), (M, 3) float64 shapes (an
             unvalidated ``Obstacles.trusted``).
     """
     c, r, h = ob.box_centers, ob.box_rotations, ob.box_half_extents
     m = c.shape[0]
     if m == 0 and r.shape[0] == 0 and h.shape[0] == 0:
         return _NO_BOXES
-    if c.shape != (m, 3) or r.shape != (m, 3, 3) or h.shape != (m, 3):
-        raise ShapeError(f"box rows: expected (M, 3), (M, 3, 3), (M, 3), got {c.shape}, {r.shape}, {h.shape}")
+    v = ob.box_velocities
+    if v is None:  # pragma: no cover - Obstacles fills zeros
+        v = np.zeros((m, 3))
+    if c.shape != (m, 3) or r.shape != (m, 3, 3) or h.shape != (m, 3) or v.shape != (m, 3):
+        raise ShapeError(
+            f"box rows: expected (M, 3), (M, 3, 3), (M, 3), (M, 3), got {c.shape}, {r.shape}, {h.shape}, {v.shape}"
+        )
     out = buffer if buffer.shape[0] == m else np.empty((m, BOX_WIDTH))
-    if c.dtype == r.dtype == h.dtype == np.float64:
-        pack_boxes(c, r, h, out)
+    if c.dtype == r.dtype == h.dtype == v.dtype == np.float64:
+        pack_boxes(c, r, h, v, out)
     else:
-        out[:] = np.concatenate((c, r.reshape(m, 9), h), axis=1)
+        out[:] = np.concatenate((c, r.reshape(m, 9), h, v), axis=1)
     return out
 
 
 def is_finite_signal(sig: AvoidanceSignal) -> bool:
     """True when every number in the signal is finite (``d_min`` may be +inf without obstacles)."""
     arrays_ok = all(np.all(np.isfinite(a)) for a in (sig.dm_dq, sig.dq_obs, sig.v_obs))
-    return arrays_ok and math.isfinite(sig.m) and math.isfinite(sig.denominator_min)
+    return arrays_ok and math.isfinite(sig.m) and math.isfinite(sig.denominator_min) and math.isfinite(sig.dm_dt)

@@ -24,11 +24,16 @@ from pliant.control.impedance import ImpedanceLaw
 from pliant.control.nullspace import NullspaceDamping
 from pliant.control.params import ControllerParams, SafetyParams
 from pliant.control.safety import SafetyLayer, StateVerdict
+from pliant.control.split import ObstacleSplit
 from pliant.control.state import RobotState
+from pliant.dmp.held import explained_torque, own_error, time_scaling_error
 from pliant.dmp.reference import Reference
 from pliant.dmp.virtual import VirtualDMP
 from pliant.errors import ConfigError, PliantError
+from pliant.estimation.estimator import ObstacleEstimator
+from pliant.estimation.params import EstimatorParams
 from pliant.geometry.obstacles import Obstacles
+from pliant.robot.kinematics import Kinematics
 from pliant.robot.model import RobotModel
 
 #: A moving goal: time [s] -> (goal position [m], goal velocity [m/s]).
@@ -126,6 +131,10 @@ class Controller:
         goals: The one door for goals, one entry per DMP: ``None`` keeps the demonstrated goal, an array [m] is a
             fixed goal, a callable ``t -> (g, dg)`` [m, m/s] is a moving goal (eq. 15), evaluated inside every
             :meth:`step` at the state's time.
+        estimator: Parameters of the obstacle state estimator (docs/algorithm.md §9): with ``safety``'s
+            ``obstacle_inflation = "uncertainty"`` every accepted observation updates it and the avoidance sees its
+            prediction to each tick's time, inflated by the uncertainty. ``None`` (or ``"age"``): the observation
+            itself, aged (§7.3).
 
     Raises:
         ConfigError: a bad control period, no DMP, or a goal list of the wrong length or with a malformed
@@ -141,6 +150,7 @@ class Controller:
         safety: SafetyParams | None = None,
         dt: float = 0.001,
         goals: Sequence[ArrayLike | MovingGoal | None] | None = None,
+        estimator: EstimatorParams | None = EstimatorParams(),  # noqa: B008 (frozen, immutable)
     ) -> None:
         if not 0.0 < dt <= 0.01:
             raise ConfigError(f"dt: expected a control period 0 < dt <= 0.01 s, got {dt}")
@@ -158,6 +168,10 @@ class Controller:
         self.nullspace = NullspaceDamping(self.params.nullspace_damping, self.params.nullspace_basis)
         use_avoid = avoidance is not None and self.params.use_avoidance
         self.avoidance = AvoidanceField(avoidance, robot.velocity_limit) if use_avoid and avoidance else None
+        #: Nullspace-first split of q_dot_obs (§5.6); None: the paper's eq. (6).
+        self.split: ObstacleSplit | None = None
+        if self.avoidance is not None and self.params.use_nullspace and self.params.obstacle_split != "paper":
+            self.split = ObstacleSplit(self.avoidance.params.velocity_fraction * robot.velocity_limit)
         self.safety = SafetyLayer(
             safety or SafetyParams(), robot.effort_limit, self.dt, robot.position_limits, robot.velocity_limit
         )
@@ -172,6 +186,10 @@ class Controller:
         self._last_obstacles = _NO_OBSTACLES
         self._obstacles_received: float | None = None
         self._previous: tuple[Obstacles, float | None] = (_NO_OBSTACLES, None)
+        #: The obstacle state estimator (None: observations are used as they are and aged, §7.3).
+        self.estimator: ObstacleEstimator | None = None
+        if estimator is not None and self.safety.params.obstacle_inflation == "uncertainty":
+            self.estimator = ObstacleEstimator(estimator)
         #: Obstacle observations rejected as a whole since the last reset, and the last reason.
         self.obstacles_rejected = 0
         self.last_rejection = ""
@@ -219,6 +237,8 @@ class Controller:
         self._last_obstacles = _NO_OBSTACLES
         self._obstacles_received = None
         self._previous = (_NO_OBSTACLES, None)
+        if self.estimator is not None:
+            self.estimator.reset()
         self.obstacles_rejected = 0
         self.last_rejection = ""
         self._started = True
@@ -274,14 +294,25 @@ class Controller:
         # 3. Tracking errors of the DMP coupling (§4.1).
         e_p = kin.p - ref.y
         de_p = kin.twist[:3] - ref.dy
-        # 4. Obstacles (§7.3): accept or reject this tick's observation, then age the one in force.
+        # 4. Obstacles (§7.3, §9): accept or reject this tick's observation; a new one updates the estimator; the
+        # avoidance sees the estimate predicted to t and inflated by its uncertainty (or, without an estimator, the
+        # observation in force, aged).
         arrived = False
         if obstacles is self._last_obstacles:  # the observation in force again (already accepted): it arrived now
             self._obstacles_received = t
+            if self.estimator is not None and obstacles.timestamp is None:  # measured "now" again
+                flags |= self._estimate(obstacles, t, False)
         elif obstacles is not None:
             arrived, bits = self._observe(obstacles, t)
             flags |= bits
-        view = self.safety.filter_obstacles(self._last_obstacles, t, self._obstacles_received)
+            if arrived and self.estimator is not None:
+                flags |= self._estimate(self._last_obstacles, t, True)
+        if self.estimator is not None:
+            if self.estimator.frame_bad_rows:  # rows the estimator skipped (the kernel's own drops: step 5)
+                flags |= _DROPPED
+            view = self.safety.predict_estimated(self.estimator, t)  # prediction + inflation: one kernel call
+        else:
+            view = self.safety.filter_obstacles(self._last_obstacles, t, self._obstacles_received)
         flags |= view.flags
         pause = view.pause
         # 5. Avoidance (eqs. 6, 11-14; §6).
@@ -301,6 +332,9 @@ class Controller:
             else:  # never reached with bounded rows; if geometry fails, drop the observation, not the robot
                 flags |= self._reject(t, "non-finite avoidance signal", arrived) | _PAUSED
                 pause, signal = True, None
+        dq_null = dq_obs  # what the nullspace torque tracks: all of q_dot_obs (eq. 7), or the split's (§5.6)
+        if self.split is not None and signal is not None:
+            dq_null, v_obs = self.split.apply(kin.J, signal.dm_dq, dq_obs, v_obs)
         # 6. Impedance (eq. 5, §4) + nullspace (eqs. 7-10, §5) + soft joint limits (§5.5).
         try:
             imp = self.impedance.torque(kin, ref.y, ref.dy, ref.ddy, ref.Q_d, ref.w_d, ref.dw_d)
@@ -308,7 +342,7 @@ class Controller:
             flags |= self.safety.latch(f"impedance solve failed at t={t}: {exc}")
             return self._hold(verdict, ref, flags)
         if self.params.use_nullspace:
-            null = self.nullspace.torque(kin, dq_obs)
+            null = self.nullspace.torque(kin, dq_null)
             tau_null, column = null.tau, null.column
         else:
             tau_null, column = self._zero_out, -1
@@ -332,7 +366,8 @@ class Controller:
         else:
             goal, goal_p, dgoal_p = self.dmp.goal_p, None, None
         if not (pause or flags & _FAULT):
-            flags |= self._advance(t, kin.p, e_p, de_p, v_obs, goal, goal_p, dgoal_p)
+            e_tau = self._time_scaling_error(kin, e_p)
+            flags |= self._advance(t, kin.p, e_p, de_p, v_obs, goal, goal_p, dgoal_p, e_tau)
         # 9. Output.
         return ControlOutput(
             t, shaped.tau, _frozen(kin.g.view()), imp.tau, tau_null, e_p, imp.e_o, kin.p, kin.Q, ref, signal, flags,
@@ -349,6 +384,15 @@ class Controller:
         self._previous = (self._last_obstacles, self._obstacles_received)
         self._last_obstacles, self._obstacles_received = obstacles, t
         return True, 0
+
+    def _estimate(self, obstacles: Obstacles, t: float, arrived: bool) -> int:
+        """Feed an accepted observation to the estimator; arrays it cannot read reject the observation (flags)."""
+        assert self.estimator is not None
+        try:
+            self.estimator.update(obstacles, received=t)
+        except Exception as exc:  # arrays check_obstacles could not judge (an unvalidated Obstacles.trusted)
+            return self._reject(t, f"the estimator rejected the arrays: {type(exc).__name__}", arrived)
+        return 0
 
     def _reject(self, t: float, reason: str, arrived: bool) -> int:
         """Count a rejected observation; forget it if it arrived this tick (the previous one stays in force)."""
@@ -389,10 +433,14 @@ class Controller:
         goal: FloatArray,
         goal_p: FloatArray | None,
         dgoal_p: FloatArray | None,
+        e_tau: FloatArray | None = None,
     ) -> int:
-        """Step the DMP and start the next movement when this one is done; returns flags (a latched fault)."""
+        """Step the DMP and start the next movement when this one is done; returns flags (a latched fault).
+
+        ``e_tau`` (default ``e_p``) sets the time scaling τ (eq. 4; docs/algorithm.md §3.9).
+        """
         try:
-            self.dmp.step(self.dt, e_p, de_p, v_obs, goal_p=goal_p, dgoal_p=dgoal_p)
+            self.dmp.step(self.dt, e_p, de_p, v_obs, goal_p=goal_p, dgoal_p=dgoal_p, e_tau=e_tau)
         except PliantError as exc:  # never let bad data escape the control step: hold instead
             return self.safety.latch(f"DMP step rejected its input at t={t}: {exc}")
         try:
@@ -400,6 +448,25 @@ class Controller:
         except Exception as exc:  # the next movement's goal callable, or a bad goal for its reset
             return _GOAL_NONFINITE | self.safety.latch(f"starting movement {self.index + 1} failed at t={t}: {exc!r}")
         return 0
+
+    def _time_scaling_error(self, kin: Kinematics, e_p: FloatArray) -> FloatArray:
+        """``e_p`` less the part the soft joint-limit torque explains (docs/algorithm.md §3.9); ``e_p`` when none.
+
+        The torque counts in full in the outer half of the band and fades to nothing at the limit (near the stop the
+        freeze of eq. 4 is what keeps the impedance from pressing the joint through it).
+
+        Only the joint-limit torque counts: the nullspace torque is dynamically consistent (``J M⁻¹ τ_n = 0``, §5.2),
+        so it holds the flange nowhere. Never raises: a failed solve keeps ``e_p`` (the conservative side).
+        """
+        if not (self.params.discount_own_torques and self._jl_margin > 0.0 and self._tau_jl.any()):
+            return e_p
+        lo, hi = self.robot.position_limits
+        tau_own = explained_torque(self._tau_jl, kin.q, lo, hi, self._jl_margin)
+        try:
+            e_own = own_error(kin.J, kin.M, tau_own, self.params.stiffness[:3])
+        except np.linalg.LinAlgError:
+            return e_p
+        return time_scaling_error(e_p, e_own)
 
     def _advance_task(self, t: float, p: FloatArray, goal: FloatArray) -> None:
         """Start the next movement once this one's phase has decayed and the flange is at its goal."""

@@ -11,6 +11,9 @@ from pliant.errors import ConfigError
 
 IMPEDANCE_MODES = ("pd_gravity", "ideal")
 NULLSPACE_BASES = ("max", "unit")
+#: Rules of ``SafetyParams.obstacle_inflation``.
+OBSTACLE_INFLATIONS = ("uncertainty", "age")
+OBSTACLE_SPLITS = ("paper", "nullspace_first")
 
 #: Nullspace damping of the paper (Table I) [Nms/rad]; the default is 10 (see ``ControllerParams``).
 PAPER_NULLSPACE_DAMPING = 1.0
@@ -51,6 +54,13 @@ class ControllerParams:
         orientation_hysteresis: Band [rad] around a 180 deg orientation error in which the error keeps the
             branch it came from instead of flipping to the other shortest rotation (which would step the
             torque by ~2 K pi through J^T; safety catalogue #8). 0 gives the memoryless shortest path.
+        discount_own_torques: The time scaling (eq. 4) ignores the part of e_p that the soft joint-limit torque
+            explains (its flange force balanced by K_p, docs/algorithm.md §3.9): a robot held off its reference by
+            our own joint limits is not a robot held by a contact, and must not freeze the task for good.
+        obstacle_split: How the avoidance velocity q_dot_obs is divided: ``"paper"`` (eq. 6: all of J q_dot_obs
+            to the DMP, the nullspace realises the rest) or ``"nullspace_first"`` (the nullspace delivers what it
+            can of the barrier's metric rate within the avoidance's joint velocity bound [rad/s], the DMP only the
+            remainder; docs/algorithm.md §5.6).
     """
 
     stiffness: FloatArray = field(default_factory=lambda: np.array([200.0, 200, 200, 100, 100, 100]))
@@ -66,6 +76,8 @@ class ControllerParams:
     joint_limit_damping: float = 10.0
     advance_tolerance: float = 0.002
     orientation_hysteresis: float = 0.1
+    discount_own_torques: bool = True
+    obstacle_split: str = "paper"
 
     def __post_init__(self) -> None:
         nonnegative = ("joint_limit_margin", "joint_limit_stiffness", "joint_limit_damping", "advance_tolerance")
@@ -79,6 +91,8 @@ class ControllerParams:
         object.__setattr__(self, "damping", _vec6(self.damping, "damping"))
         if self.mode not in IMPEDANCE_MODES:
             raise ConfigError(f"mode: expected one of {IMPEDANCE_MODES}, got {self.mode!r}")
+        if self.obstacle_split not in OBSTACLE_SPLITS:
+            raise ConfigError(f"obstacle_split: expected one of {OBSTACLE_SPLITS}, got {self.obstacle_split!r}")
         if self.nullspace_basis not in NULLSPACE_BASES:
             raise ConfigError(f"nullspace_basis: expected one of {NULLSPACE_BASES}, got {self.nullspace_basis!r}")
         if not np.isfinite(self.nullspace_damping) or self.nullspace_damping < 0.0:
@@ -101,8 +115,19 @@ class SafetyParams:
     Attributes:
         torque_limit_fraction: Fraction of the joint torque limits that commands are clipped to (per joint).
         torque_rate_limit: Maximum |d tau / dt| per joint [Nm/s] (libfranka's 1000 Nm/s).
-        obstacle_speed_bound: Speed assumed for a stale obstacle: its radius grows by this times its age [m/s].
-        stale_timeout: Past this obstacle age [s] the DMP is paused until fresh data arrives.
+        obstacle_speed_bound: Speed assumed for a stale obstacle with ``obstacle_inflation = "age"``: its radius
+            grows by this times its age [m/s].
+        stale_timeout: Past this obstacle age [s] (the newest frame's) the DMP is paused until fresh data arrives.
+        obstacle_inflation: How obstacles are grown for what the controller does not know: ``"uncertainty"`` (each
+            radius and box half extent grows by ``min(inflation_sigmas * sigma, inflation_bound)``, sigma the
+            estimator's predicted position std of the row, docs/algorithm.md §9.4) or ``"age"`` (by
+            ``obstacle_speed_bound`` times the observation's age, §7.3; also the rule of a controller without an
+            estimator).
+        inflation_sigmas: The multiple k of the predicted position std sigma that obstacles grow by [-]. 2: the
+            clearance error is the error's component along the line of closest approach (1-D), which 2 sigma covers
+            on 97.7 % of the ticks; 3 slowed S3's resume after the push past its check with a 30 Hz, 1 cm sensor
+            (docs/decisions.md).
+        inflation_bound: The largest growth the ``"uncertainty"`` rule adds to a radius or half extent [m].
         max_missed_cycles: Consecutive cycles with a lost packet or a repeated/backward timestamp that latch a fault.
         hold_damping: Joint damping while holding after a fault [Nms/rad].
         state_position_margin: A measured q this far beyond a position limit is implausible: fault [rad].
@@ -126,8 +151,15 @@ class SafetyParams:
     state_velocity_factor: float = 3.0
     obstacle_bound: float = 1000.0
     max_obstacle_rows: int = 2000
+    obstacle_inflation: str = "uncertainty"
+    inflation_sigmas: float = 2.0
+    inflation_bound: float = 0.2
 
     def __post_init__(self) -> None:
+        if self.obstacle_inflation not in OBSTACLE_INFLATIONS:
+            raise ConfigError(
+                f"obstacle_inflation: expected one of {OBSTACLE_INFLATIONS}, got {self.obstacle_inflation!r}"
+            )
         if not 0.0 < self.torque_limit_fraction <= 1.0:
             raise ConfigError(f"torque_limit_fraction: expected 0 < f <= 1, got {self.torque_limit_fraction}")
         for name in ("torque_rate_limit", "stale_timeout"):
@@ -136,7 +168,8 @@ class SafetyParams:
                 raise ConfigError(f"{name}: expected a value > 0, got {value}")
         if not (self.obstacle_bound > 0.0 and np.isfinite(self.obstacle_bound)):
             raise ConfigError(f"obstacle_bound: expected a finite value > 0 m, got {self.obstacle_bound}")
-        for name in ("obstacle_speed_bound", "hold_damping", "state_position_margin", "state_velocity_factor"):
+        names = ("obstacle_speed_bound", "hold_damping", "state_position_margin", "state_velocity_factor")
+        for name in (*names, "inflation_sigmas", "inflation_bound"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
                 raise ConfigError(f"{name}: expected a finite value >= 0, got {value}")

@@ -15,8 +15,11 @@ Policies:
   ``torque_rate_limit * dt`` per cycle against the last command sent, on every path (hold included); only the
   first command after :meth:`SafetyLayer.reset` is not rate limited. Clipping per joint (not scaling the vector)
   keeps every joint that is inside its limit exact; the returned flags record when either limit acted.
-- Stale obstacles (observation older than now) are held with radii grown by ``obstacle_speed_bound * age``;
-  past ``stale_timeout`` the DMP is paused.
+- Obstacles are grown for what the controller does not know. With ``obstacle_inflation = "uncertainty"`` (the
+  default) the controller's estimator predicts them to the tick's time and each radius and box half extent grows by
+  ``min(k sigma, inflation_bound)`` (:meth:`SafetyLayer.filter_estimated`, docs/algorithm.md §9.4); with ``"age"``
+  (or without an estimator) stale obstacles are held with radii grown by ``obstacle_speed_bound * age``
+  (:meth:`SafetyLayer.filter_obstacles`). Either way, past ``stale_timeout`` without a new frame the DMP is paused.
 
 Each check returns its flags as a value (a tick's flags are the OR of what its stages returned); the layer's own
 state is the fault latch, the missed-cycle count, the last accepted time stamp and the last command.
@@ -36,6 +39,8 @@ from pliant.body.flags import SafetyFlag
 from pliant.control._kernels import observation_check, shape_torque, state_check
 from pliant.control.params import SafetyParams
 from pliant.control.state import RobotState
+from pliant.estimation._kernels import inflate_sizes
+from pliant.estimation.estimator import EstimatedObstacles, ObstacleEstimator
 from pliant.geometry.obstacles import Obstacles
 
 #: The flag values as plain ints: IntFlag arithmetic costs ~1 us per operation, several times per tick.
@@ -43,6 +48,7 @@ _F = SimpleNamespace(**{name: int(member) for name, member in SafetyFlag.__membe
 #: Builds a record from a tuple, as ``NamedTuple._make`` does, without the generated ``__new__`` (~2x faster;
 #: the hot paths make one record per tick).
 _new = tuple.__new__
+_set = object.__setattr__
 
 
 class StateVerdict(NamedTuple):
@@ -67,9 +73,10 @@ class ObstacleView(NamedTuple):
     """The obstacles the avoidance uses this tick (:meth:`SafetyLayer.filter_obstacles`).
 
     Attributes:
-        obstacles: The observation, with radii inflated when it is stale.
-        pause: The observation is older than ``stale_timeout`` (or its age is not finite): pause the DMP.
-        flags: ``OBSTACLES_STALE`` and ``DMP_PAUSED`` bits.
+        obstacles: The observation, with radii inflated when it is stale (``"age"``), or the estimate predicted to
+            this tick with radii inflated by its uncertainty (``"uncertainty"``).
+        pause: The newest frame is older than ``stale_timeout`` (or its age is not finite): pause the DMP.
+        flags: ``OBSTACLES_STALE`` (the newest frame is older than this tick) and ``DMP_PAUSED`` bits.
     """
 
     obstacles: Obstacles
@@ -133,6 +140,11 @@ class SafetyLayer:
         #: The rate limit the layer enforces: |tau_k - tau_last,k| <= max_step [Nm] per cycle, every joint.
         self.max_step = params.torque_rate_limit * self.dt
         self._bound = float(params.obstacle_bound)
+        # the "uncertainty" rule's output: an Obstacles sharing the estimate's arrays, with radii in _grown (views)
+        self._grown_version = -1
+        self._grown = np.zeros(0)
+        self._grown_obstacles = Obstacles()
+        self._k, self._grow_max = float(params.inflation_sigmas), float(params.inflation_bound)
         self.reset()
 
     def reset(self) -> None:
@@ -258,7 +270,7 @@ class SafetyLayer:
         return ""
 
     def filter_obstacles(self, obstacles: Obstacles, t: float, received: float | None = None) -> ObstacleView:
-        """Inflate stale obstacles and decide whether to pause the DMP (docs/algorithm.md §7.3).
+        """The ``"age"`` rule: inflate stale obstacles and decide whether to pause the DMP (docs/algorithm.md §7.3).
 
         The age is ``t`` minus the observation's own time stamp, or minus ``received`` (when the controller
         got it) for an observation without one; with neither it counts as fresh. A time stamp later than its
@@ -302,6 +314,68 @@ class SafetyLayer:
         )
         pause = age > self.params.stale_timeout
         return ObstacleView(inflated, pause, _F.OBSTACLES_STALE | (_F.DMP_PAUSED if pause else _F.NONE))
+
+    def filter_estimated(self, estimate: EstimatedObstacles, t: float) -> ObstacleView:
+        """The estimate predicted to ``t`` with every radius and box half extent grown by its uncertainty, and the
+        DMP pause of an outage (docs/algorithm.md §9.4).
+
+        Each size grows by ``min(inflation_sigmas * sigma_row, inflation_bound)``, sigma the row's predicted position
+        std. The age is ``t`` minus the newest frame's time stamp (``estimate.measured``): above 0 the flag
+        ``OBSTACLES_STALE`` says that the obstacles are predicted from a frame older than this tick (latency,
+        a dropped frame); above ``stale_timeout``, or not finite, the DMP pauses (``DMP_PAUSED``): no frame for that
+        long is an outage, whatever the estimate says. No frame yet: nothing to pause for. Allocation-free while the
+        track set stays the same; never raises.
+        """
+        if estimate.version != self._grown_version:
+            self._grow_into(estimate)
+        inflate_sizes(estimate.sizes, estimate.size_row, estimate.row_sigma, self._k, self._grow_max, self._grown)
+        return self._estimated_view(estimate, t)
+
+    def predict_estimated(self, estimator: ObstacleEstimator, t: float) -> ObstacleView:
+        """``filter_estimated(estimator.predict(t), t)`` with the prediction and the inflation in one compiled call
+        (:meth:`~pliant.estimation.ObstacleEstimator.predict_inflated`; the control tick's path, the same numbers)."""
+        estimate = estimator.estimate
+        if estimate.version != self._grown_version:
+            self._grow_into(estimate)
+        estimator.predict_inflated(t, self._k, self._grow_max)
+        return self._estimated_view(estimate, t)
+
+    def _estimated_view(self, estimate: EstimatedObstacles, t: float) -> ObstacleView:
+        """The inflated obstacles stamped ``estimate.t`` and the stale flag and DMP pause of the frame's age (one of
+        three records made by :meth:`_grow_into`: immutable, and building one costs ~0.4 us of the tick)."""
+        _set(self._grown_obstacles, "timestamp", estimate.t)
+        fresh, stale, paused = self._grown_views
+        stamp = estimate.measured
+        if stamp is None:
+            return fresh
+        age = t - stamp
+        if age <= 1e-9:
+            return fresh
+        if age > self.params.stale_timeout or not math.isfinite(age):
+            return paused
+        return stale
+
+    def _grow_into(self, estimate: EstimatedObstacles) -> None:
+        """A new track set: an ``Obstacles`` sharing the estimate's arrays, its sizes views of ``estimate.inflated``
+        (where :meth:`predict_estimated`'s kernel writes them)."""
+        o = estimate.obstacles
+        n, k, m = o.n_spheres, o.n_capsules, o.n_boxes
+        grown = estimate.inflated
+        assert o.sphere_velocities is not None and o.plane_influence is not None
+        self._grown_obstacles = Obstacles.trusted(
+            o.sphere_centers, grown[:n], o.sphere_velocities, o.plane_points, o.plane_normals, o.plane_influence,
+            o.capsule_A, o.capsule_B, grown[n : n + k], o.timestamp, o.box_centers, o.box_rotations,
+            grown[n + k :].reshape(m, 3), o.capsule_velocities_A, o.capsule_velocities_B, o.box_velocities,
+            o.sphere_ids, o.capsule_ids, o.box_ids,
+        )  # fmt: skip
+        self._grown = grown
+        self._grown_version = estimate.version
+        out = self._grown_obstacles
+        self._grown_views = (
+            ObstacleView(out, False, _F.NONE),
+            ObstacleView(out, False, _F.OBSTACLES_STALE),
+            ObstacleView(out, True, _F.OBSTACLES_STALE | _F.DMP_PAUSED),
+        )
 
     # -- outputs -------------------------------------------------------------------------------
     def hold_torque(self, g_hold: FloatArray, dq: FloatArray | None) -> FloatArray:

@@ -3,7 +3,8 @@
 Private module. The maths is the one of :mod:`pliant.dmp.position` and :mod:`pliant.dmp.orientation`
 (tests compare them); the layout below is shared with :mod:`pliant.dmp.virtual`.
 
-Per tick (docs/algorithm.md §3.2, §3.8): τ and τ̇ from the current ``e_p``; semi-implicit Euler of (z, e, z_Q, e_Q)
+Per tick (docs/algorithm.md §3.2, §3.8, §3.9): τ and τ̇ from the current ``e_p`` (or the part of it that is not
+the controller's own doing); semi-implicit Euler of (z, e, z_Q, e_Q)
 with the forcing cached at the current phase; exact phase update ``x ← x exp(−α_x dt/τ)``; optional new goal
 (eq. 15, S recomputed); then the reference (y, ẏ, ÿ, Q_d, ω_d, ω̇_d) evaluated at the new state with the
 same τ, τ̇, ``e_p`` and ``v_obs``.
@@ -117,6 +118,8 @@ def dmp_step(
     mw: np.ndarray,
     e_p: np.ndarray,
     de_p: np.ndarray,
+    e_tau: np.ndarray,
+    de_tau: np.ndarray,
     v_obs: np.ndarray,
     goal: np.ndarray,
     dgoal: np.ndarray,
@@ -124,13 +127,21 @@ def dmp_step(
     dt: float,
     flags: int,
 ) -> int:
-    """Advance the DMP by ``dt`` [s] in place; returns a code (0 = ok, scaling bits << SCALE_SHIFT)."""
-    if e_p.size != 3 or de_p.size != 3 or v_obs.size != 6 or goal.size != 3 or dgoal.size != 3 or ddgoal.size != 3:
+    """Advance the DMP by ``dt`` [s] in place; returns a code (0 = ok, scaling bits << SCALE_SHIFT).
+
+    ``e_p`` drives the coupling of eq. 1; ``e_tau`` and its rate ``de_tau`` set τ and τ̇ (eq. 4): the same
+    error, or the part of it that the controller's own torques do not explain (docs/algorithm.md §3.9).
+    """
+    if e_p.size != 3 or de_p.size != 3 or e_tau.size != 3 or de_tau.size != 3 or v_obs.size != 6:
+        return BAD_SHAPE
+    if goal.size != 3 or dgoal.size != 3 or ddgoal.size != 3:
         return BAD_SHAPE
     if not (dt > 0.0 and math.isfinite(dt)):
         return BAD_DT
     for i in range(3):
         if not (math.isfinite(e_p[i]) and math.isfinite(de_p[i]) and math.isfinite(goal[i])):
+            return NOT_FINITE
+        if not (math.isfinite(e_tau[i]) and math.isfinite(de_tau[i])):
             return NOT_FINITE
         if not (math.isfinite(dgoal[i]) and math.isfinite(ddgoal[i])):
             return NOT_FINITE
@@ -138,10 +149,10 @@ def dmp_step(
         if not math.isfinite(v_obs[i]):
             return NOT_FINITE
     norm = cfg[NORM] != 0.0
-    e_norm = math.sqrt(e_p[0] * e_p[0] + e_p[1] * e_p[1] + e_p[2] * e_p[2])
+    e_norm = math.sqrt(e_tau[0] * e_tau[0] + e_tau[1] * e_tau[1] + e_tau[2] * e_tau[2])
     tau = time_scale(e_norm, cfg[TAU0], cfg[ASIG], cfg[CSIG], norm)
     st[TAU] = tau
-    st[TAUD] = time_scale_rate(e_p, de_p, cfg[TAU0], cfg[ASIG], cfg[CSIG], norm)
+    st[TAUD] = time_scale_rate(e_tau, de_tau, cfg[TAU0], cfg[ASIG], cfg[CSIG], norm)
     # Semi-implicit Euler: velocities first, positions with the new velocities.
     r = _rates(st, cfg, e_p, v_obs)
     vq = v_obs[3:6].copy()

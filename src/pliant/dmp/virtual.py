@@ -199,18 +199,24 @@ class VirtualDMP:
         goal_p: ArrayLike | None = None,
         dgoal_p: ArrayLike | None = None,
         ddgoal_p: ArrayLike | None = None,
+        e_tau: ArrayLike | None = None,
+        de_tau: ArrayLike | None = None,
     ) -> Reference:
         """Advance one tick (semi-implicit Euler) and return the reference for the next tick.
 
         Args:
             dt: Control period [s].
-            e_p: Position tracking error ``p − y`` (3,) [m] of the current tick; sets τ (eq. 4).
-            de_p: Its rate ``ṗ − ẏ`` (3,) [m/s]; sets τ̇ (used for ÿ).
+            e_p: Position tracking error ``p − y`` (3,) [m] of the current tick: the coupling ``−c_e e_p`` of
+                eq. 1, and τ (eq. 4) unless ``e_tau`` is given.
+            de_p: Its rate ``ṗ − ẏ`` (3,) [m/s]; sets τ̇ (used for ÿ) unless ``de_tau`` is given.
             v_obs: Obstacle velocity ``J q̇_obs = [v_obs,P; v_obs,Q]`` (6,) [m/s, rad/s] (eq. 6).
             goal_p: Optional moving goal ``g`` for the new tick (3,) [m]: switches to eq. 15 semantics
                 (``y = g − e_PG``) and recomputes S from it.
             dgoal_p: Optional ``ġ`` (3,) [m/s]; a backward difference of ``goal_p`` otherwise.
             ddgoal_p: Optional ``g̈`` (3,) [m/s²]; 0 otherwise.
+            e_tau: Optional error (3,) [m] that sets τ (eq. 4) instead of ``e_p``: the part of the tracking error
+                that the controller's own torques do not explain (docs/algorithm.md §3.9).
+            de_tau: Optional rate of ``e_tau`` (3,) [m/s] for τ̇; ``de_p`` otherwise.
 
         Raises:
             ShapeError, NonFiniteError, ConfigError: on bad inputs (the state is left unchanged).
@@ -222,6 +228,8 @@ class VirtualDMP:
             raise ShapeError(
                 f"e_p, de_p, v_obs: expected shapes (3,), (3,), (6,), got {ep.shape}, {dep.shape}, {vo.shape}"
             )
+        et = ep if e_tau is None else self._vec3(e_tau, "e_tau")
+        det = dep if de_tau is None else self._vec3(de_tau, "de_tau")
         flags = 0
         g = dg = ddg = _ZERO3
         if goal_p is not None:
@@ -233,7 +241,7 @@ class VirtualDMP:
             if ddgoal_p is not None:
                 flags |= K.HAS_DDGOAL
                 ddg = self._vec3(ddgoal_p, "ddgoal_p")
-        code = K.dmp_step(self._st, self._cfg, self._mw, ep, dep, vo, g, dg, ddg, float(dt), flags)
+        code = K.dmp_step(self._st, self._cfg, self._mw, ep, dep, et, det, vo, g, dg, ddg, float(dt), flags)
         if code:
             self._handle(code, dt)
         self._ref = ref = self._make_ref()
@@ -325,7 +333,7 @@ class VirtualDMP:
 
     def _handle(self, code: int, dt: float) -> None:
         if code == K.NOT_FINITE:
-            raise NonFiniteError("step: expected finite e_p, de_p, v_obs and goal values, got NaN or inf")
+            raise NonFiniteError("step: expected finite e_p, de_p, e_tau, de_tau, v_obs and goals, got NaN or inf")
         if code == K.BAD_DT:
             raise ConfigError(f"dt: expected a finite time step > 0 [s], got {dt!r}")
         if code == K.BAD_SHAPE:

@@ -347,7 +347,7 @@ class Obstacles:
         return clean, dropped
 
 
-def _same(kind: str, n: int, **arrays: FloatArray | None) -> None:
+def _same(kind: str, n: int, **arrays: FloatArray | IntArray | None) -> None:
     for name, arr in arrays.items():
         if arr is not None and arr.shape[0] != n:
             raise ShapeError(f"{name}: expected {n} rows (one per {kind}), got {arr.shape[0]}")

@@ -202,7 +202,13 @@ class ObstacleScene:
             self._plane = Obstacles.workbench(h, workbench_influence)
         self.perception_model = perception if perception is not None else PerceptionModel()
         self.perception = Perception(
-            self.perception_model, self.detected_spheres, self.detected_capsules, self.detected_boxes
+            self.perception_model,
+            self.detected_spheres,
+            self.detected_capsules,
+            self.detected_boxes,
+            sphere_names=self.sphere_names,  # the targets of the sensor's scripted outliers
+            capsule_names=self.capsule_names,
+            box_names=self.box_names,
         )
 
     # -- evaluation -----------------------------------------------------------------------------

@@ -1,30 +1,51 @@
-"""What the controller sees of the obstacles: sampling rate, latency, noise, dropouts, undetected bodies.
+"""What the controller sees of the obstacles: a camera or skeleton tracker with its rate, delay, noise and faults.
 
 A :class:`Perception` is called once per control tick with the *true* obstacles. It samples them at the
 sensor rate, adds Gaussian noise to every sphere centre, capsule endpoint and box centre (a box's orientation
-and extents, like every radius, are passed as they are), drops whole frames at random
-or inside blackout windows, and delivers each kept frame ``latency`` seconds after it was taken. Between
-deliveries the last delivered frame is held, and its ``timestamp`` is the time it was *taken*, so the
-controller can measure staleness (docs/safety.md §3, catalogue #15-17). Undetected rows are removed from every frame.
+and extents, like every radius, are passed as they are), lets single points jump (skeleton-tracker outliers,
+random or scripted), drops whole frames at random or inside blackout windows, and delivers each kept frame
+when its own delay (``latency`` plus an optional jitter) has passed. Between deliveries the last delivered
+frame is held, and its ``timestamp`` is the time it was *taken*, so the controller can measure staleness
+(docs/safety.md §3, catalogue #15-17). Undetected rows are removed from every frame; each delivered frame
+carries the truth slot index of its rows as track ids (``sphere_ids``, ``capsule_ids``, ``box_ids``), so a
+consumer (the estimator, :mod:`pliant.estimation`) associates rows with bodies even when rows are missing.
+A camera measures positions: the delivered velocities are zeros unless ``velocities`` asks for the truth.
 Planes (the workbench) are passed through: they are known, not sensed.
+
+Random streams: noise and dropouts draw from ``default_rng(seed)``, box noise from ``default_rng((seed, 1))``,
+delay jitter from ``(seed, 2)``, outliers from ``(seed, 3)``. A stream is drawn for every frame taken (kept
+or lost) and only when its feature is on, so turning a feature on or off leaves the other streams' values as
+they were (with the new fields at their defaults the frames are those of the sensor before them).
 """
 
 from __future__ import annotations
 
+import heapq
 import math
+import re
 from collections import deque
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike
 
-from pliant._types import BoolArray, FloatArray
+from pliant._types import BoolArray, FloatArray, IntArray
 from pliant.errors import ConfigError
 from pliant.geometry.obstacles import Obstacles
 
 # A sample instant k/rate counts as reached when t is within this of it (ticks are float sums of dt).
 _EPS_T = 1e-9
+
+#: The slot form of an outlier event's target: ``"sphere:3"``, ``"capsule:0"``, ``"box:1"`` (shape, truth slot).
+_SLOT = re.compile(r"^(sphere|capsule|box):(\d+)$")
+
+#: Redraws of a jittered delay below zero before the nominal latency is used instead (p(reject) <= 1/2 each).
+_JITTER_TRIES = 64
+
+#: One scripted outlier: (time [s], target, displacement [m]) with target a body name or ``"shape:slot"``.
+OutlierEvent = tuple[float, str, tuple[float, float, float]]
 
 
 @dataclass(frozen=True, slots=True)
@@ -34,12 +55,26 @@ class PerceptionModel:
     Attributes:
         rate: Sampling rate [Hz] (> 0); 1000 = every tick of a 1 kHz loop. Samples are taken at the first
             tick at or after each instant ``k / rate``.
-        latency: Delay between taking a sample and delivering it [s] (≥ 0).
+        latency: Nominal delay between taking a sample and delivering it [s] (≥ 0).
         noise_std: Std of the Gaussian noise on each coordinate of each centre and endpoint [m] (≥ 0): sphere
             centres, capsule endpoints, box centres.
         dropout: Probability that a frame is lost [-], in [0, 1].
         blackouts: Windows ``(start, end)`` [s] in which every frame is lost (start < end).
-        seed: Seed of the noise and dropout generator (same seed, same output).
+        seed: Seed of the noise, dropout, jitter and outlier generators (same seed, same output).
+        latency_jitter: Std of the Gaussian spread of each frame's delay [s] (≥ 0): a frame's delay is drawn from
+            N(latency, latency_jitter²) truncated to ≥ 0 (a draw below 0 is redrawn). Each frame is delivered when
+            its own delay has passed; a frame that arrives after a newer one has been delivered (or in the same
+            tick as a newer one) is dropped and counted (``Perception.frames_late``), never delivered out of order.
+        outlier_probability: Probability that a point jumps in a frame [-], in [0, 1], drawn per point (sphere
+            centre, each capsule endpoint, box centre) and per frame: a skeleton tracker's joint jumping for one
+            frame.
+        outlier_magnitude: Distance an outlier point jumps [m] (≥ 0), in a uniformly random direction.
+        outlier_events: Scripted outliers [s, m], each ``[t, target, [dx, dy, dz]]``: the first frame taken at or
+            after time t shows the body ``target`` displaced by (dx, dy, dz), for that one frame (if the frame is
+            lost, so is the outlier). ``target`` is a body name (a track, ``human/<sphere>``) or a slot
+            ``sphere:i``, ``capsule:i``, ``box:i`` (truth slot i); a whole body moves (a capsule's two endpoints).
+        velocities: Whether the frames carry the true obstacle velocities [-] (sphere centres, capsule endpoints,
+            box centres). False (a camera measures positions): zeros; the estimator estimates them.
     """
 
     rate: float = 1000.0
@@ -48,6 +83,11 @@ class PerceptionModel:
     dropout: float = 0.0
     blackouts: tuple[tuple[float, float], ...] = ()
     seed: int = 0
+    latency_jitter: float = 0.0
+    outlier_probability: float = 0.0
+    outlier_magnitude: float = 0.3
+    outlier_events: tuple[OutlierEvent, ...] = ()
+    velocities: bool = False
 
     def __post_init__(self) -> None:
         set_ = object.__setattr__
@@ -74,12 +114,24 @@ class PerceptionModel:
             windows.append((a, b))
         if isinstance(self.seed, bool) or not isinstance(self.seed, int | np.integer) or self.seed < 0:
             raise ConfigError(f"seed: expected an integer >= 0, got {self.seed!r}")
+        jitter = _number(self.latency_jitter, "latency_jitter", "a finite standard deviation >= 0 s")
+        q = _number(self.outlier_probability, "outlier_probability", "a probability in [0, 1]")
+        if q > 1.0:
+            raise ConfigError(f"outlier_probability: expected a probability in [0, 1], got {q!r}")
+        jump = _number(self.outlier_magnitude, "outlier_magnitude", "a finite distance >= 0 m")
+        if not isinstance(self.velocities, bool | np.bool_):
+            raise ConfigError(f"velocities: expected a bool, got {self.velocities!r}")
         set_(self, "rate", rate)
         set_(self, "latency", latency)
         set_(self, "noise_std", noise)
         set_(self, "dropout", p)
         set_(self, "blackouts", tuple(windows))
         set_(self, "seed", int(self.seed))
+        set_(self, "latency_jitter", jitter)
+        set_(self, "outlier_probability", q)
+        set_(self, "outlier_magnitude", jump)
+        set_(self, "outlier_events", tuple(_event(e) for e in self.outlier_events))
+        set_(self, "velocities", bool(self.velocities))
 
     @property
     def period(self) -> float:
@@ -91,8 +143,40 @@ class PerceptionModel:
         return any(a <= t < b for a, b in self.blackouts)
 
 
+def _number(value: object, name: str, expected: str) -> float:
+    """``value`` as a finite float >= 0, else a ConfigError naming ``name`` and what was ``expected``."""
+    try:
+        x = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ConfigError(f"{name}: expected {expected}, got {value!r}") from None
+    if isinstance(value, bool) or not (math.isfinite(x) and x >= 0.0):
+        raise ConfigError(f"{name}: expected {expected}, got {value!r}")
+    return x
+
+
+def _event(e: object) -> OutlierEvent:
+    """One validated ``(t, target, (dx, dy, dz))`` outlier event."""
+    form = "(t [s] >= 0, target name or 'sphere:i' / 'capsule:i' / 'box:i', [dx, dy, dz] [m])"
+    t_raw: object
+    target: object
+    disp: Sequence[object]
+    try:
+        t_raw, target, disp = e  # type: ignore[misc]
+        t = float(t_raw)  # type: ignore[arg-type]
+        d = tuple(float(x) for x in disp)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        raise ConfigError(f"outlier_events: expected {form}, got {e!r}") from None
+    if not (math.isfinite(t) and t >= 0.0) or isinstance(t_raw, bool):
+        raise ConfigError(f"outlier_events: expected a finite time t >= 0 s in {form}, got {e!r}")
+    if not isinstance(target, str) or not target:
+        raise ConfigError(f"outlier_events: expected a non-empty target name in {form}, got {e!r}")
+    if len(d) != 3 or not all(math.isfinite(x) for x in d):
+        raise ConfigError(f"outlier_events: expected a finite displacement [dx, dy, dz] in {form}, got {e!r}")
+    return (t, target, (d[0], d[1], d[2]))
+
+
 class _Frame(NamedTuple):
-    """One kept sample (only the detected rows), waiting in the latency queue."""
+    """One kept sample (only the detected rows), waiting in the delivery queue."""
 
     t: float
     centers: FloatArray
@@ -104,6 +188,10 @@ class _Frame(NamedTuple):
     box_centers: FloatArray
     box_rotations: FloatArray
     box_half_extents: FloatArray
+    velocities_A: FloatArray
+    velocities_B: FloatArray
+    box_velocities: FloatArray
+    delay: float
 
 
 def _mask(mask: ArrayLike | None, n: int, name: str) -> BoolArray:
@@ -123,9 +211,19 @@ class Perception:
         detected_spheres: Boolean mask (N,) of the sphere rows the sensor can see (None: all).
         detected_capsules: Boolean mask (K,) of the capsule rows it can see (None: all).
         detected_boxes: Boolean mask (M,) of the box rows it can see (None: all).
+        sphere_names: Names of the sphere slots (N,), for ``outlier_events`` targets (None: slot forms only).
+        capsule_names: Names of the capsule slots (K,).
+        box_names: Names of the box slots (M,).
 
-    Before the first frame has been delivered (t < t0 + latency), the first frame (taken at the first call,
+    Before the first frame has been delivered (t < t0 + delay), the first frame (taken at the first call,
     t0) is returned: the scene is assumed to have been at rest before the run starts.
+
+    Counters: ``frames_taken``, ``frames_dropped`` (random drops and blackouts), ``frames_late`` (arrived after
+    or with a newer frame: never delivered), ``outliers`` (random outlier points), ``outlier_events_applied``.
+
+    Raises:
+        ConfigError: an outlier event names an unknown or undetected body (here when names are given, else at
+            the first :meth:`step`).
     """
 
     def __init__(
@@ -134,6 +232,10 @@ class Perception:
         detected_spheres: ArrayLike | None = None,
         detected_capsules: ArrayLike | None = None,
         detected_boxes: ArrayLike | None = None,
+        *,
+        sphere_names: Sequence[str] | None = None,
+        capsule_names: Sequence[str] | None = None,
+        box_names: Sequence[str] | None = None,
     ) -> None:
         if not isinstance(model, PerceptionModel):
             raise ConfigError(f"model: expected a PerceptionModel, got {type(model).__name__}")
@@ -141,30 +243,117 @@ class Perception:
         self._det_s_in = detected_spheres
         self._det_c_in = detected_capsules
         self._det_b_in = detected_boxes
+        self._names = {
+            "sphere": tuple(sphere_names) if sphere_names is not None else None,
+            "capsule": tuple(capsule_names) if capsule_names is not None else None,
+            "box": tuple(box_names) if box_names is not None else None,
+        }
+        self._targets = [self._target(target) for _, target, _ in model.outlier_events]
+        if all(v is not None for v in self._names.values()):  # layout known: check the events now
+            sizes = {k: len(v) for k, v in self._names.items() if v is not None}
+            masks = {"sphere": detected_spheres, "capsule": detected_capsules, "box": detected_boxes}
+            self._check_targets(sizes, {k: _mask(masks[k], sizes[k], f"detected_{k}s") for k in sizes})
         self.reset()
 
+    def _target(self, target: str) -> tuple[str, int]:
+        """(shape, truth slot) of an outlier event's target (the slot range is checked with the layout)."""
+        slot = _SLOT.match(target)
+        if slot:
+            return slot.group(1), int(slot.group(2))
+        for shape, names in self._names.items():
+            if names is not None and target in names:
+                return shape, names.index(target)
+        known = [n for names in self._names.values() if names for n in names]
+        raise ConfigError(
+            f"outlier_events: expected a target 'sphere:i', 'capsule:i', 'box:i' or one of the names {known}, "
+            f"got {target!r}"
+        )
+
+    def _check_targets(self, sizes: dict[str, int], detected: dict[str, BoolArray]) -> None:
+        for (_, name, _), (shape, slot) in zip(self.model.outlier_events, self._targets, strict=True):
+            if slot >= sizes[shape]:
+                raise ConfigError(
+                    f"outlier_events: expected a {shape} slot below {sizes[shape]} for target {name!r}, got {slot}"
+                )
+            if not detected[shape][slot]:
+                raise ConfigError(f"outlier_events: target {name!r} is undetected: the sensor never sees it")
+
     def reset(self) -> None:
-        """Forget every frame and restart the random generator from the seed."""
-        self._rng = np.random.default_rng(self.model.seed)
-        # Box centres draw from a stream of their own: adding a box changes no sphere or capsule value.
-        self._rng_box = np.random.default_rng((self.model.seed, 1))
+        """Forget every frame and restart the random generators from the seed."""
+        seed = self.model.seed
+        self._rng = np.random.default_rng(seed)
+        # Box centres, delays and outliers draw from streams of their own: adding a box or turning jitter or
+        # outliers on changes no other value.
+        self._rng_box = np.random.default_rng((seed, 1))
+        self._rng_delay = np.random.default_rng((seed, 2))
+        self._rng_out = np.random.default_rng((seed, 3))
         self._last_k = -(2**62)
         self._last_t = -math.inf
-        self._queue: deque[_Frame] = deque()
+        self._queue: deque[_Frame] = deque()  # no jitter: frames in take order are also in arrival order
+        self._heap: list[tuple[float, int, _Frame]] = []  # jitter: (arrival time, take count, frame)
         self._held: Obstacles | None = None
         self._det_s: BoolArray = np.zeros(0, dtype=bool)
         self._det_c: BoolArray = np.zeros(0, dtype=bool)
         self._det_b: BoolArray = np.zeros(0, dtype=bool)
         self._started = False
         self._all_detected = True
+        # Scripted events, in time order: (time, perceived rows in the outlier row order, displacement).
+        self._events: deque[tuple[float, tuple[int, ...], FloatArray]] = deque()
+        self._n_out_rows = 0
         self.frames_taken = 0
         self.frames_dropped = 0
+        self.frames_late = 0
+        self.outliers = 0
+        self.outlier_events_applied = 0
+
+    def _start(self, truth: Obstacles) -> None:
+        """Fix the slot layout at the first call: masks, ids, zero velocities, the scripted events' rows."""
+        self._started = True
+        self._det_s = _mask(self._det_s_in, truth.n_spheres, "detected_spheres")
+        self._det_c = _mask(self._det_c_in, truth.n_capsules, "detected_capsules")
+        self._det_b = _mask(self._det_b_in, truth.n_boxes, "detected_boxes")
+        self._all_detected = bool(self._det_s.all() and self._det_c.all() and self._det_b.all())
+        s, c, b = self._det_s, self._det_c, self._det_b
+        # Track ids = truth slots of the detected rows: stable when undetected rows are left out.
+        self._ids: tuple[IntArray, IntArray, IntArray] = (
+            np.flatnonzero(s).astype(np.int64),
+            np.flatnonzero(c).astype(np.int64),
+            np.flatnonzero(b).astype(np.int64),
+        )
+        ns, nc, nb = int(s.sum()), int(c.sum()), int(b.sum())
+        self._zero_v = (np.zeros((ns, 3)), np.zeros((nc, 3)), np.zeros((nb, 3)))
+        self._check_targets(
+            {"sphere": truth.n_spheres, "capsule": truth.n_capsules, "box": truth.n_boxes},
+            {"sphere": s, "capsule": c, "box": b},
+        )
+        # Outlier rows: detected sphere centres, capsule endpoints A, then B, then box centres.
+        self._n_out_rows = ns + 2 * nc + nb
+        events = []
+        for (t_ev, _, disp), (shape, slot) in zip(self.model.outlier_events, self._targets, strict=True):
+            if shape == "sphere":
+                rows: tuple[int, ...] = (int(s[:slot].sum()),)
+            elif shape == "capsule":
+                i = int(c[:slot].sum())
+                rows = (ns + i, ns + nc + i)  # a whole capsule: both endpoints
+            else:
+                rows = (ns + 2 * nc + int(b[:slot].sum()),)
+            events.append((t_ev, rows, np.array(disp)))
+        events.sort(key=lambda e: e[0])
+        self._events = deque(events)
 
     def _frame(
-        self, t: float, truth: Obstacles, noise: FloatArray | None, box_noise: FloatArray | None = None
+        self,
+        t: float,
+        truth: Obstacles,
+        noise: FloatArray | None,
+        box_noise: FloatArray | None = None,
+        jump: FloatArray | None = None,
+        delay: float | None = None,
     ) -> _Frame:
+        """The detected rows of ``truth`` plus noise and outlier displacements ``jump`` (outlier row order)."""
         vel = truth.sphere_velocities
-        assert vel is not None  # Obstacles fills zeros
+        va, vb, vx = truth.capsule_velocities_A, truth.capsule_velocities_B, truth.box_velocities
+        assert vel is not None and va is not None and vb is not None and vx is not None  # Obstacles fills zeros
         s, c, k = self._det_s, self._det_c, self._det_b
         bc, brot, bhalf = truth.box_centers, truth.box_rotations, truth.box_half_extents
         if self._all_detected:  # no copy needed: Obstacles arrays are never written to
@@ -179,6 +368,10 @@ class Perception:
             centers, a, b = truth.sphere_centers[s], truth.capsule_A[c], truth.capsule_B[c]
             radii, cradii, vel = truth.sphere_radii[s], truth.capsule_radii[c], vel[s]
             bc, brot, bhalf = bc[k], brot[k], bhalf[k]
+            va, vb, vx = va[c], vb[c], vx[k]
+        if not self.model.velocities:
+            vel, va, vb = self._zero_v[0], self._zero_v[1], self._zero_v[1]
+            vx = self._zero_v[2]
         if noise is not None:  # rows: sphere centres, capsule endpoints A, then B
             ns, nc = centers.shape[0], a.shape[0]
             centers = centers + noise[:ns]
@@ -186,7 +379,47 @@ class Perception:
             b = b + noise[ns + nc :]
         if box_noise is not None:
             bc = bc + box_noise
-        return _Frame(t, centers, radii, vel, a, b, cradii, bc, brot, bhalf)
+        if jump is not None:  # rows: sphere centres, capsule endpoints A, B, box centres
+            ns, nc = centers.shape[0], a.shape[0]
+            centers = centers + jump[:ns]
+            a = a + jump[ns : ns + nc]
+            b = b + jump[ns + nc : ns + 2 * nc]
+            bc = bc + jump[ns + 2 * nc :]
+        d = self.model.latency if delay is None else delay
+        return _Frame(t, centers, radii, vel, a, b, cradii, bc, brot, bhalf, va, vb, vx, d)
+
+    def _jumps(self, t: float) -> FloatArray | None:
+        """This frame's outlier displacements (outlier row order), or None when no point jumps."""
+        m = self.model
+        rows = self._n_out_rows
+        jump: FloatArray | None = None
+        if m.outlier_probability > 0.0:
+            # Drawn for every row and frame, so the stream does not depend on which points jump.
+            hit = self._rng_out.random(rows) < m.outlier_probability
+            direction = self._rng_out.standard_normal((rows, 3))
+            if hit.any():
+                norm = np.linalg.norm(direction, axis=1, keepdims=True)
+                unit = np.divide(direction, norm, out=np.zeros_like(direction), where=norm > 0.0)
+                jump = np.where(hit[:, None], m.outlier_magnitude * unit, 0.0)
+                self.outliers += int(hit.sum())
+        while self._events and self._events[0][0] <= t + _EPS_T:
+            _, hit_rows, disp = self._events.popleft()
+            if jump is None:
+                jump = np.zeros((rows, 3))
+            jump[list(hit_rows)] += disp
+            self.outlier_events_applied += 1
+        return jump
+
+    def _delay(self) -> float:
+        """This frame's delay [s]: N(latency, jitter²) truncated to >= 0 (redrawn); the latency without jitter."""
+        m = self.model
+        if m.latency_jitter == 0.0:
+            return m.latency
+        for _ in range(_JITTER_TRIES):
+            d = m.latency + m.latency_jitter * float(self._rng_delay.standard_normal())
+            if d >= 0.0:
+                return d
+        return m.latency
 
     def _take(self, t: float, truth: Obstacles) -> _Frame | None:
         """Sample the truth at ``t``; None when the frame is lost."""
@@ -197,11 +430,38 @@ class Perception:
         noise = self._rng.standard_normal((rows, 3)) * m.noise_std if m.noise_std > 0.0 else None
         n_box = int(self._det_b.sum())
         box_noise = self._rng_box.standard_normal((n_box, 3)) * m.noise_std if m.noise_std > 0.0 and n_box else None
+        jump = self._jumps(t)
+        delay = self._delay()
         lost = m.dropout > 0.0 and self._rng.random() < m.dropout
         if lost or m.in_blackout(t):
             self.frames_dropped += 1
             return None
-        return self._frame(t, truth, noise, box_noise)
+        return self._frame(t, truth, noise, box_noise, jump, delay)
+
+    def _due_fifo(self, t: float) -> _Frame | None:
+        """No jitter: every frame has the same delay, so the newest due frame is the last one popped."""
+        due: _Frame | None = None
+        if self._held is None and self._queue:
+            due = self._queue.popleft()  # the first frame is delivered at once, later ones after the latency
+        deadline = t - self.model.latency + _EPS_T
+        while self._queue and self._queue[0].t <= deadline:
+            due = self._queue.popleft()
+        return due
+
+    def _due_jitter(self, t: float) -> _Frame | None:
+        """Jitter: pop every frame whose own delay has passed; deliver the newest if it is newer than the held
+        one, drop and count the rest (they arrived after, or together with, a newer frame)."""
+        heap, due = self._heap, None
+        newest = self._held.timestamp if self._held is not None else None
+        while heap and heap[0][0] <= t + _EPS_T:
+            frame = heapq.heappop(heap)[2]
+            if newest is None or frame.t > newest:
+                if due is not None:
+                    self.frames_late += 1  # the frame it replaces arrived in this tick with a newer one
+                due, newest = frame, frame.t
+            else:
+                self.frames_late += 1
+        return due
 
     def step(self, t: float, truth: Obstacles) -> Obstacles:
         """Feed the truth at time ``t`` [s]; return the obstacles the controller sees now.
@@ -215,11 +475,7 @@ class Perception:
             raise ConfigError(f"t: expected non-decreasing time, got {t} s after {self._last_t} s")
         self._last_t = t
         if not self._started:
-            self._started = True
-            self._det_s = _mask(self._det_s_in, truth.n_spheres, "detected_spheres")
-            self._det_c = _mask(self._det_c_in, truth.n_capsules, "detected_capsules")
-            self._det_b = _mask(self._det_b_in, truth.n_boxes, "detected_boxes")
-            self._all_detected = bool(self._det_s.all() and self._det_c.all() and self._det_b.all())
+            self._start(truth)
         elif (
             truth.n_spheres != self._det_s.shape[0]
             or truth.n_capsules != self._det_c.shape[0]
@@ -231,20 +487,24 @@ class Perception:
                 f"{truth.n_capsules} and {truth.n_boxes}"
             )
         m = self.model
+        jitter = m.latency_jitter > 0.0
         k = math.floor(t * m.rate + _EPS_T)
         if k > self._last_k:
             self._last_k = k
             frame = self._take(t, truth)
-            if frame is None and self._held is None and not self._queue:
+            if frame is None and self._held is None and not self._queue and not self._heap:
                 frame = self._frame(t, truth, None)  # the first frame is never lost: start from the truth
             if frame is not None:
-                self._queue.append(frame)
-        due: _Frame | None = None
-        if self._held is None and self._queue:
-            due = self._queue.popleft()  # the first frame is delivered at once, later ones after the latency
-        deadline = t - m.latency + _EPS_T
-        while self._queue and self._queue[0].t <= deadline:
-            due = self._queue.popleft()
+                if jitter and self._held is None:
+                    self._queue.append(frame)  # the first frame is delivered at once
+                elif jitter:
+                    heapq.heappush(self._heap, (frame.t + frame.delay, self.frames_taken, frame))
+                else:
+                    self._queue.append(frame)
+        if jitter:
+            due = self._queue.popleft() if self._queue else self._due_jitter(t)
+        else:
+            due = self._due_fifo(t)
         if due is not None:
             assert truth.plane_influence is not None
             self._held = Obstacles.trusted(
@@ -261,6 +521,12 @@ class Perception:
                 box_rotations=due.box_rotations,
                 box_half_extents=due.box_half_extents,
                 timestamp=due.t,
+                capsule_velocities_A=due.velocities_A,
+                capsule_velocities_B=due.velocities_B,
+                box_velocities=due.box_velocities,
+                sphere_ids=self._ids[0],
+                capsule_ids=self._ids[1],
+                box_ids=self._ids[2],
             )
         assert self._held is not None
         return self._held

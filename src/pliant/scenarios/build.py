@@ -14,6 +14,7 @@ from pliant.control.controller import Controller, MovingGoal
 from pliant.dmp.demonstration import Demonstration
 from pliant.dmp.virtual import VirtualDMP
 from pliant.errors import ConfigError, PliantError, ScenarioError
+from pliant.estimation.params import EstimatorParams
 from pliant.geometry.quaternion import quat_normalize, quat_to_rotmat, rotmat_to_quat, rpy_rotation
 from pliant.perception.human import HumanWorker
 from pliant.perception.motion import Conveyor, Motion, Sinusoid, Static, Waypoints
@@ -161,6 +162,7 @@ def _build(cfg: ScenarioConfig) -> ScenarioSetup:
         safety=cfg.safety.to_params(),
         dt=cfg.plant.control_dt,
         goals=goals,  # type: ignore[arg-type]
+        estimator=_estimator_params(cfg),
     )
     tracks = [make_track(o) for o in cfg.obstacles]
     human: HumanWorker | None = cfg.human.to_params() if cfg.human is not None else None
@@ -210,6 +212,18 @@ def _build(cfg: ScenarioConfig) -> ScenarioSetup:
     except ConfigError as exc:
         raise ScenarioError(f"scenario {cfg.name!r}: plant.{exc}") from exc
     return ScenarioSetup(cfg, robot, demos, controller, scene, cell, plant)
+
+
+def _estimator_params(cfg: ScenarioConfig) -> EstimatorParams | None:
+    """The controller's estimator: the ``estimation`` section, whose measurement noise defaults to the simulated
+    sensor's ``perception.noise_std`` when the config does not set it (and the sensor is noisy)."""
+    if cfg.estimation is None:
+        return None
+    noise = float(cfg.perception.noise_std)
+    if "measurement_std" not in cfg.estimation.model_fields_set and noise > 0.0:
+        return EstimatorParams(**{**cfg.estimation.params_kwargs(), "measurement_std": noise})
+    params: EstimatorParams = cfg.estimation.to_params()
+    return params
 
 
 def _vec3(v: FloatArray | None) -> tuple[float, float, float]:

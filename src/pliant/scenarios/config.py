@@ -5,10 +5,10 @@ sequence of shipped demonstrations with fixed or conveyor-borne goals), the obst
 the human worker, perception faults, pushes, and the thresholds its checks use.
 
 The parameter sections (``plant``, ``controller``, ``dmp``, ``avoidance``, ``safety``, ``perception``,
-``human``) are generated from the parameter dataclasses themselves (:mod:`pliant.scenarios.params_section`):
-every dataclass field can be set from YAML and by ``--set``, and the dataclass's own validation runs when
-the config is loaded. ``checks`` is the scenario's typed :class:`Checks` model. An unknown key anywhere
-is an error that lists the allowed keys.
+``estimation``, ``human``) are generated from the parameter dataclasses themselves
+(:mod:`pliant.scenarios.params_section`): every dataclass field can be set from YAML and by ``--set``, and the
+dataclass's own validation runs when the config is loaded. ``checks`` is the scenario's typed :class:`Checks`
+model. An unknown key anywhere is an error that lists the allowed keys.
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ from pliant.avoidance.params import AvoidanceParams
 from pliant.control.params import ControllerParams, SafetyParams
 from pliant.dmp.params import DMPParams
 from pliant.errors import ScenarioError
+from pliant.estimation.params import EstimatorParams
 from pliant.perception.human import HumanWorker
 from pliant.perception.sensor import PerceptionModel
 from pliant.scenarios.params_section import ParamsSection, StrictSection, params_section
@@ -65,6 +66,7 @@ if TYPE_CHECKING:  # generated models: to a type checker, their fields are the d
     AvoidanceConfig: TypeAlias = Any
     SafetyConfig: TypeAlias = Any
     PerceptionConfig: TypeAlias = Any
+    EstimationConfig: TypeAlias = Any
     HumanConfig: TypeAlias = Any
 else:
     #: The simulated plant: :class:`~pliant.sim.scene.PlantOptions` (``floor`` is ``workbench``) + ``control_dt``.
@@ -74,6 +76,7 @@ else:
     AvoidanceConfig = params_section(AvoidanceParams)
     SafetyConfig = params_section(SafetyParams)
     PerceptionConfig = params_section(PerceptionModel)
+    EstimationConfig = params_section(EstimatorParams)
     #: The human worker: every :class:`~pliant.perception.human.HumanWorker` field + floor, perception, physics.
     HumanConfig = params_section(HumanWorker, base=_HumanExtra)
 
@@ -334,6 +337,10 @@ class ScenarioConfig(_Strict, Generic[ChecksT]):
     human: HumanConfig | None = Field(None, description="a human worker covered by spheres (null: none)")
     perception: PerceptionConfig = Field(
         default_factory=lambda: PerceptionConfig(), description="the obstacle sensor: rate, latency, noise, faults"
+    )
+    estimation: EstimationConfig | None = Field(
+        default_factory=lambda: EstimationConfig(),
+        description="the controller's obstacle state estimator (null: obstacles are used as sensed and aged)",
     )
     pushes: list[PushConfig] = Field(default_factory=list, description="unperceived forces on the flange")
     conveyor: ConveyorConfig | None = Field(None, description="a chassis on a belt: moving goals (null: none)")
