@@ -18,6 +18,14 @@ def _speed(v: float) -> list[str]:
     return [f"obstacles.{i}.motion.frequency={SPEED[v]}" for i in range(3)]
 
 
+#: A camera or skeleton tracker: 30 Hz, 100 ms late with 10 ms jitter (std), 1 cm noise per coordinate.
+REALISTIC = [
+    "perception.rate=30",
+    "perception.latency=0.1",
+    "perception.latency_jitter=0.01",
+    "perception.noise_std=0.01",
+]
+
 VARIANTS: list[tuple[str, str, list[str]]] = [
     ("S1, paper speeds (peak 0.24 m/s)", "s1_three_spheres", []),
     ("S1, spheres at 0.5 m/s", "s1_three_spheres", _speed(0.5)),
@@ -30,6 +38,21 @@ VARIANTS: list[tuple[str, str, list[str]]] = [
     ("S2, printed k_v = 1", "s2_elbow", ["dmp.k_v=1.0"]),
     ("S3, push by an undetected hand", "s3_push", []),
     ("S4, assembly cell", "s4_assembly", []),
+    # issue 10: the perception a real cell delivers, and the options measured against the defaults
+    ("S1, realistic sensor (30 Hz, 100 ± 10 ms, 1 cm)", "s1_three_spheres", REALISTIC),
+    (
+        "S1, 100 ms latency, the old age rule",
+        "s1_three_spheres",
+        ["perception.latency=0.1", "safety.obstacle_inflation=age"],
+    ),
+    (
+        "S1, spheres at 1.0 m/s, velocity-aware barrier",
+        "s1_three_spheres",
+        [*_speed(1.0), "avoidance.velocity_aware=true"],
+    ),
+    ("S2, nullspace-first split", "s2_elbow", ["controller.obstacle_split=nullspace_first"]),
+    ("S3, realistic sensor", "s3_push", REALISTIC),
+    ("S4, realistic sensor", "s4_assembly", REALISTIC),
 ]
 
 
@@ -42,9 +65,9 @@ def _fmt(value: object, unit: str = "", scale: float = 1.0) -> str:
 
 
 def main() -> None:
-    cols = ["run", "min true clearance", "to perceived obstacles", "settled goal error", "numbers", "checks", "RTF"]
+    cols = ["run", "min true clearance", "to perceived obstacles", "settled goal error", "numbers", "checks"]
     print("| " + " | ".join(cols) + " |")
-    print("|---|---|---|---|---|---|---|")
+    print("|---|---|---|---|---|---|")
     for title, name, overrides in VARIANTS:
         t0 = time.perf_counter()
         r = registry.run(name, overrides, figures=False).report
@@ -73,11 +96,12 @@ def main() -> None:
                 f"steady {c['steady_N']:.0f} N (limit {c['quasi_static_limit_N']:.0f})"
             )
         extra.append(f"min joint-limit margin {min(r['min_joint_limit_margin_rad']):.2f} rad")
-        checks = ", ".join(f"{k} {'✓' if v else '✗'}" for k, v in r["passed"].items())
+        failed = [k for k, ok in r["passed"].items() if not ok]
+        checks = ", ".join(f"{k} ✗" for k in failed) if failed else "all ✓"
         print(
             f"| {title} | {_fmt(r['min_true_clearance_m'], ' m')} | {_fmt(r['perceived_clearance_m'], ' m')} | "
             f"{_fmt(r['final_goal_error_m'], ' mm', 1e3)} | "
-            f"{'; '.join(extra)} | {checks} | {r['real_time_factor']:.1f}× |",
+            f"{'; '.join(extra)} | {checks} |",
             flush=True,
         )
         print(f"{title}: {time.perf_counter() - t0:.1f} s", file=sys.stderr)

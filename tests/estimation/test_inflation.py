@@ -62,13 +62,19 @@ def test_a_steady_latency_with_good_tracking_inflates_by_millimetres(record_prop
     assert np.all(miss_a < grow_a)  # the inflated predicted sphere contains the true one (measured miss <= 1.1 mm)
 
 
-def test_an_outage_pauses_and_the_growth_stays_bounded():
+def test_an_outage_pauses_and_grows_at_the_speed_bound():
+    """The sigma part of the growth stays within inflation_bound; once the newest frame is older than outage_after
+    the speed bound adds obstacle_speed_bound x (age - outage_after) (docs/algorithm.md §9.4)."""
     model = PerceptionModel(rate=30.0, latency=0.05, noise_std=0.01, blackouts=((1.0, 2.5),), seed=2)
     prm = SafetyParams()
     paused_at = []
+    last_frame = 0.967  # the last frame before the blackout is taken at ~0.967 s
     for t, view, _ in _sensed(model, 3.5, EstimatorParams(measurement_std=0.01)):
         o = view.obstacles
-        assert o.sphere_radii[0] - RADIUS <= prm.inflation_bound + 1e-12
+        outage = prm.obstacle_speed_bound * max(t - last_frame - prm.outage_after, 0.0) if t < 2.5 + 0.05 else 0.0
+        assert o.sphere_radii[0] - RADIUS <= prm.inflation_bound + outage + 0.07 + 1e-12  # + the 33 ms frame period
+        if 1.3 < t < 2.5:  # deep in the outage: at least the speed bound's growth
+            assert o.sphere_radii[0] - RADIUS >= prm.obstacle_speed_bound * (t - 1.0 - prm.outage_after) - 1e-9
         if view.pause:
             assert view.flags == SafetyFlag.OBSTACLES_STALE | SafetyFlag.DMP_PAUSED
             paused_at.append(t)

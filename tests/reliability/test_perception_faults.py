@@ -207,22 +207,27 @@ def _check_blackout_common(ctrl, outs, stamp, length):
 @pytest.mark.parametrize("length", [0.5, 2.0])
 def test_blackout_inflates_pauses_and_returns_within_the_rate_limit(blackout, geo, length, record_property):
     """The default path: during the gap the estimate coasts and its radius grows by min(k sigma, inflation_bound)
-    (docs/algorithm.md §9.4), sigma the predicted position std, growing with the time since the last frame."""
+    (docs/algorithm.md §9.4), sigma the predicted position std, growing with the time since the last frame; once the
+    newest frame is older than outage_after, by obstacle_speed_bound x (age - outage_after) on top (catalogue #17:
+    a body that starts moving while the sensor is silent is covered by the speed bound)."""
     ctrl, outs, stamp, qs, centers, sigmas = blackout("uncertainty", length)
     assert ctrl.estimator is not None
-    _, _, _, blind = _check_blackout_common(ctrl, outs, stamp, length)
+    _, _, age, blind = _check_blackout_common(ctrl, outs, stamp, length)
     prm = ctrl.safety.params
-    grow = np.minimum(prm.inflation_sigmas * sigmas, prm.inflation_bound)
+    outage = prm.obstacle_speed_bound * np.maximum(age - prm.outage_after, 0.0)
+    grow = np.minimum(prm.inflation_sigmas * sigmas, prm.inflation_bound) + outage
     # the controller's distances equal an independent one to the estimate with r + min(k sigma, bound)
     for k in np.flatnonzero(blind)[:: max(1, blind.sum() // 40)]:
         expected = sphere_clearance(geo, qs[k], centers[k], SPHERE_R + grow[k])
         np.testing.assert_allclose(outs[k].avoidance.capsule_min_distance, expected, atol=1e-9)
     # a static sphere: the estimate stays on it (velocity 0), so the growth alone covers the gap
     np.testing.assert_allclose(centers[blind], np.broadcast_to(SPHERE_C, centers[blind].shape), atol=1e-9)
-    # the radius grows through the gap and never beyond the bound
+    # the radius grows through the gap; the sigma part never beyond its bound, the outage part at the speed bound
     g = grow[blind]
     assert np.all(np.diff(g) >= -1e-15) and g[-1] > grow[np.flatnonzero(blind)[0] - 1]
-    assert np.all(grow <= prm.inflation_bound + 1e-15)
+    assert np.all(grow - outage <= prm.inflation_bound + 1e-15)
+    gap_end = float(age[blind][-1])
+    assert g[-1] >= prm.obstacle_speed_bound * (gap_end - prm.outage_after) - 1e-9  # 0.5 m after 0.5 s, 3.5 m after 2 s
     record_property("growth_at_the_end_of_the_gap_m", float(g[-1]))
 
 

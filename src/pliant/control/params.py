@@ -128,6 +128,11 @@ class SafetyParams:
             on 97.7 % of the ticks; 3 slowed S3's resume after the push past its check with a 30 Hz, 1 cm sensor
             (docs/decisions.md).
         inflation_bound: The largest growth the ``"uncertainty"`` rule adds to a radius or half extent [m].
+        outage_after: With ``"uncertainty"``: a newest frame older than this [s] is an outage, not latency, and
+            every size grows by a further ``obstacle_speed_bound * (age - outage_after)`` (unbounded, as the age
+            rule), so a body that starts moving while the sensor is silent is covered by the speed bound, not only
+            by the constant-velocity model's sigma. 0.25 s: above the slowest latency of a real cell (150 ms) plus
+            a 15 Hz frame period (67 ms); docs/algorithm.md §9.4.
         max_missed_cycles: Consecutive cycles with a lost packet or a repeated/backward timestamp that latch a fault.
         hold_damping: Joint damping while holding after a fault [Nms/rad].
         state_position_margin: A measured q this far beyond a position limit is implausible: fault [rad].
@@ -154,6 +159,7 @@ class SafetyParams:
     obstacle_inflation: str = "uncertainty"
     inflation_sigmas: float = 2.0
     inflation_bound: float = 0.2
+    outage_after: float = 0.25
 
     def __post_init__(self) -> None:
         if self.obstacle_inflation not in OBSTACLE_INFLATIONS:
@@ -169,7 +175,7 @@ class SafetyParams:
         if not (self.obstacle_bound > 0.0 and np.isfinite(self.obstacle_bound)):
             raise ConfigError(f"obstacle_bound: expected a finite value > 0 m, got {self.obstacle_bound}")
         names = ("obstacle_speed_bound", "hold_damping", "state_position_margin", "state_velocity_factor")
-        for name in (*names, "inflation_sigmas", "inflation_bound"):
+        for name in (*names, "inflation_sigmas", "inflation_bound", "outage_after"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
                 raise ConfigError(f"{name}: expected a finite value >= 0, got {value}")

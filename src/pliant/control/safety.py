@@ -140,6 +140,7 @@ class SafetyLayer:
         #: The rate limit the layer enforces: |tau_k - tau_last,k| <= max_step [Nm] per cycle, every joint.
         self.max_step = params.torque_rate_limit * self.dt
         self._bound = float(params.obstacle_bound)
+        self._outage_after = float(params.outage_after)
         # the "uncertainty" rule's output: an Obstacles sharing the estimate's arrays, with radii in _grown (views)
         self._grown_version = -1
         self._grown = np.zeros(0)
@@ -322,7 +323,9 @@ class SafetyLayer:
         Each size grows by ``min(inflation_sigmas * sigma_row, inflation_bound)``, sigma the row's predicted position
         std. The age is ``t`` minus the newest frame's time stamp (``estimate.measured``): above 0 the flag
         ``OBSTACLES_STALE`` says that the obstacles are predicted from a frame older than this tick (latency,
-        a dropped frame); above ``stale_timeout``, or not finite, the DMP pauses (``DMP_PAUSED``): no frame for that
+        a dropped frame); above ``outage_after`` every size grows by ``obstacle_speed_bound * (age - outage_after)``
+        on top (an outage: the speed bound covers what the sensor has not shown); above ``stale_timeout``, or not
+        finite, the DMP pauses (``DMP_PAUSED``): no frame for that
         long is an outage, whatever the estimate says. No frame yet: nothing to pause for. Allocation-free while the
         track set stays the same; never raises.
         """
@@ -351,6 +354,8 @@ class SafetyLayer:
         age = t - stamp
         if age <= 1e-9:
             return fresh
+        if age > self._outage_after:  # an outage: the speed bound covers what the sensor has not shown (§9.4)
+            self._grown += self.params.obstacle_speed_bound * (age - self._outage_after) if math.isfinite(age) else 0.0
         if age > self.params.stale_timeout or not math.isfinite(age):
             return paused
         return stale
