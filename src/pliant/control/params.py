@@ -115,8 +115,9 @@ class SafetyParams:
     Attributes:
         torque_limit_fraction: Fraction of the joint torque limits that commands are clipped to (per joint).
         torque_rate_limit: Maximum |d tau / dt| per joint [Nm/s] (libfranka's 1000 Nm/s).
-        obstacle_speed_bound: Speed assumed for a stale obstacle with ``obstacle_inflation = "age"``: its radius
-            grows by this times its age [m/s].
+        obstacle_speed_bound: Speed assumed for an obstacle nobody sees [m/s]: with ``obstacle_inflation = "age"``
+            its radius grows by this times its age; with ``"uncertainty"`` by this times its age beyond
+            ``outage_after``.
         stale_timeout: Past this obstacle age [s] (the newest frame's) the DMP is paused until fresh data arrives.
         obstacle_inflation: How obstacles are grown for what the controller does not know: ``"uncertainty"`` (each
             radius and box half extent grows by ``min(inflation_sigmas * sigma, inflation_bound)``, sigma the

@@ -21,7 +21,8 @@ class EstimatorParams:
             velocity) covariance; an acceleration of std ``sqrt(q / T)`` [m/s^2] held over one step T has the same
             velocity variance. 1e-3: smooth workcell motion (docs/decisions.md); a maneuver the model does not
             expect fails the gate and re-initialises the track (``reinit_frames``).
-        measurement_std: Std of the sensor's noise on each coordinate of a measured point [m] (isotropic).
+        measurement_std: Std of the sensor's noise on each coordinate of a measured point [m] (isotropic). In a
+            scenario file left unset, it takes the simulated sensor's ``perception.noise_std`` when that is > 0.
         initial_velocity_std: Std of the velocity of a new track [m/s] (its velocity starts at 0).
         gate: Mahalanobis gate on the squared 3-D innovation ``nu^T S^-1 nu`` [-]; a measurement beyond it is an
             outlier: rejected, counted, and it does not move the estimate. 16.27 is chi^2(3) at 0.999.
