@@ -325,9 +325,8 @@ class SafetyLayer:
         ``OBSTACLES_STALE`` says that the obstacles are predicted from a frame older than this tick (latency,
         a dropped frame); above ``outage_after`` every size grows by ``obstacle_speed_bound * (age - outage_after)``
         on top (an outage: the speed bound covers what the sensor has not shown); above ``stale_timeout``, or not
-        finite, the DMP pauses (``DMP_PAUSED``): no frame for that
-        long is an outage, whatever the estimate says. No frame yet: nothing to pause for. Allocation-free while the
-        track set stays the same; never raises.
+        finite, the DMP pauses (``DMP_PAUSED``): no frame for that long is an outage, whatever the estimate says.
+        No frame yet: nothing to pause for. Allocation-free while the track set stays the same; never raises.
         """
         if estimate.version != self._grown_version:
             self._grow_into(estimate)
