@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+from estimation_stream import fed_ticks
 from scipy.stats import chi2
 
 from pliant.errors import ConfigError
@@ -30,15 +31,8 @@ def _track(latency: float, seed: int = 0, duration: float = 13.0) -> tuple[np.nd
     predicted to every 1 kHz control tick. Returns (t, predicted centre - true centre, predicted sigma)."""
     sensor = Perception(PerceptionModel(rate=30.0, latency=latency, noise_std=0.01, seed=seed))
     est = ObstacleEstimator(EstimatorParams(measurement_std=0.01))
-    last = None
     ts, errs, sig = [], [], []
-    for i in range(int(duration / DT)):
-        t = i * DT
-        truth = _truth(t)
-        seen = sensor.step(t, truth)
-        if seen is not last:
-            est.update(seen, received=t)
-            last = seen
+    for t, truth in fed_ticks(sensor, est, _truth, duration, DT):
         out = est.predict(t)
         ts.append(t)
         errs.append(out.obstacles.sphere_centers[0] - truth.sphere_centers[0])

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from estimation_stream import fed_ticks
 
 from pliant.avoidance.params import AvoidanceParams
 from pliant.body.flags import SafetyFlag
@@ -33,14 +34,7 @@ def _sensed(model: PerceptionModel, duration: float, params: EstimatorParams | N
     """Yield (t, view of the "uncertainty" rule, true centre) per 1 kHz tick."""
     sensor, est = Perception(model), ObstacleEstimator(params)
     layer = SafetyLayer(SafetyParams(), LIMITS, DT)
-    last = None
-    for i in range(int(duration / DT)):
-        t = i * DT
-        truth = _truth(t)
-        seen = sensor.step(t, truth)
-        if seen is not last:
-            est.update(seen, received=t)
-            last = seen
+    for t, truth in fed_ticks(sensor, est, _truth, duration, DT):
         yield t, layer.filter_estimated(est.predict(t), t), truth.sphere_centers[0]
 
 
