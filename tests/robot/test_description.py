@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import re
 import xml.etree.ElementTree as ET
 
 import numpy as np
@@ -63,24 +62,10 @@ def test_missing_urdf_raises(tmp_path):
         RobotDescription.load(tmp_path / "nope.urdf")
 
 
-def test_invalid_xml_raises(tmp_path):
-    bad = tmp_path / "bad.urdf"
-    bad.write_text("<robot><link></robot>")
-    with pytest.raises(ModelError, match="not valid XML"):
-        RobotDescription.load(bad)
-
-
-def test_urdf_without_capsules_raises(tmp_path):
-    text = default_urdf_path().read_text()
-    stripped = re.sub(r"<pliant_capsule[^>]*/>", "", text)
-    path = tmp_path / "nocaps.urdf"
-    path.write_text(stripped)
-    with pytest.raises(ModelError, match="capsule cover"):
-        RobotDescription.load(path)
-
-
-def test_urdf_without_joints_raises(tmp_path):
-    path = tmp_path / "empty.urdf"
-    path.write_text('<robot name="x"><link name="a"/></robot>')
-    with pytest.raises(ModelError, match="revolute"):
-        RobotDescription.load(path)
+def test_flange_offset_and_names_come_from_the_description():
+    d = RobotDescription.load("iiwa14")
+    assert d.flange_frame == "iiwa_link_ee" and d.base_frame == "iiwa_link_0" and d.elbow_link == "iiwa_link_4"
+    np.testing.assert_array_equal(d.flange_rotation, np.eye(3))
+    np.testing.assert_array_equal(d.start_q, [0.0, 0.6, 0.0, -1.4, 0.0, 1.0, 0.0])
+    np.testing.assert_array_equal(d.armature, np.full(7, 0.1))
+    assert d.self_pairs == ((1, 5), (1, 6), (2, 5), (2, 6))

@@ -14,7 +14,6 @@ import numpy as np
 
 from pliant._types import FloatArray
 from pliant.errors import ConfigError
-from pliant.robot.description import FLANGE_FRAME
 from pliant.robot.model import RobotModel
 from pliant.sim.log import RunLog
 
@@ -131,7 +130,7 @@ def robot_frames(log: RunLog, rate: float | None = 50.0, robot: RobotModel | Non
     loc_p = np.empty((f, n_frames - 1, 3))
     loc_R[:, :n] = place_R[None] @ _rot_z(q)  # P_i Rz(q_i)
     loc_p[:, :n] = place_p[None]
-    loc_R[:, n] = np.eye(3)
+    loc_R[:, n] = robot.description.flange_rotation
     loc_p[:, n] = robot.description.flange_offset
     pos = np.zeros((f, n_frames, 3))
     rot = np.zeros((f, n_frames, 3, 3))
@@ -154,7 +153,7 @@ def robot_frames(log: RunLog, rate: float | None = 50.0, robot: RobotModel | Non
         index=idx,
         t=np.asarray(t_all[idx], dtype=float),
         joint_names=tuple(robot.description.joint_names),
-        link_names=(*robot.description.link_names, FLANGE_FRAME),
+        link_names=(*robot.description.link_names, robot.description.flange_frame),
         q=q,
         dq=joint_channel("dq"),
         tau=joint_channel("tau_cmd"),

@@ -1,4 +1,4 @@
-"""The controller's robot model: Pinocchio on the shipped URDF, one update per control tick."""
+"""The controller's robot model: Pinocchio on the robot's URDF, one update per control tick."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from pliant._types import FloatArray
 from pliant._validate import as_array
 from pliant.errors import ConfigError, ModelError, NonFiniteError
 from pliant.robot._kernels import all_finite, chain_kinematics, rotation_to_quaternion
-from pliant.robot.description import DEFAULT_ARMATURE, FLANGE_FRAME, RobotDescription
+from pliant.robot.description import RobotDescription
 from pliant.robot.kinematics import CapsuleCover, Kinematics
 
 
@@ -25,25 +25,31 @@ class RobotModel:
     Jacobians and against MuJoCo in the tests.
 
     Args:
-        urdf_path: URDF to load; the shipped iiwa14 when ``None``.
+        robot: Which robot: a shipped robot's name (``"iiwa14"``, ``"fr3"``), a description YAML, a URDF with its
+            YAML beside it, or a loaded :class:`RobotDescription`; the iiwa14 when ``None``.
         armature: Rotor inertia added to every joint [kg m^2] (scalar or per joint); must equal the
-            plant's (docs/algorithm.md §2.3).
+            plant's (docs/algorithm.md §2.3). ``None``: the description's.
         tool_length: Extension of the last capsule beyond the flange [m].
 
     Raises:
-        ModelError: the URDF cannot be loaded.
+        ModelError: the robot description or its URDF cannot be loaded.
         ConfigError: negative armature or tool length.
     """
 
     def __init__(
         self,
-        urdf_path: str | Path | None = None,
-        armature: float | ArrayLike = DEFAULT_ARMATURE,
+        robot: str | Path | RobotDescription | None = None,
+        armature: float | ArrayLike | None = None,
         tool_length: float = 0.0,
     ) -> None:
-        self.description = RobotDescription.load(urdf_path, tool_length=tool_length)
         if tool_length < 0.0:
             raise ConfigError(f"tool_length: expected >= 0 m, got {tool_length}")
+        if isinstance(robot, RobotDescription):
+            if tool_length > 0.0:
+                raise ConfigError("tool_length: give it to RobotDescription.load when passing a description")
+            self.description = robot
+        else:
+            self.description = RobotDescription.load(robot, tool_length=tool_length)
         try:
             self.pin_model = pin.buildModelFromUrdf(str(self.description.urdf_path))
         except Exception as exc:  # pinocchio raises plain RuntimeError/ValueError
@@ -51,6 +57,8 @@ class RobotModel:
         n = self.pin_model.nv
         if n != self.description.dof:
             raise ModelError(f"expected {self.description.dof} joints in Pinocchio's model, got {n}")
+        if armature is None:
+            armature = self.description.armature
         arm = np.broadcast_to(np.asarray(armature, dtype=float), (n,)).copy()
         if np.any(arm < 0.0) or not np.all(np.isfinite(arm)):
             raise ConfigError(f"armature: expected finite values >= 0 kg m^2, got {arm}")
@@ -58,7 +66,9 @@ class RobotModel:
         self.pin_model.armature = arm
         self.pin_data = self.pin_model.createData()
         self.dof = n
-        self.flange_frame_id = self.pin_model.getFrameId(FLANGE_FRAME)
+        self.flange_frame_id = self.pin_model.getFrameId(self.description.flange_frame)
+        rot = self.description.flange_rotation
+        self._flange_rotation = None if np.array_equal(rot, np.eye(3)) else np.ascontiguousarray(rot)
         self._place_R = np.ascontiguousarray([self.pin_model.jointPlacements[i].rotation for i in range(1, n + 1)])
         self._place_p = np.ascontiguousarray([self.pin_model.jointPlacements[i].translation for i in range(1, n + 1)])
         caps = self.description.capsules
@@ -71,6 +81,21 @@ class RobotModel:
         self.capsule_weight.flags.writeable = False
         self._flange = np.ascontiguousarray(self.description.flange_offset, dtype=float)
         self._R_links = np.empty((n, 3, 3))
+
+    @classmethod
+    def from_description(
+        cls,
+        robot: str | Path | RobotDescription | None = None,
+        armature: float | ArrayLike | None = None,
+        tool_length: float = 0.0,
+    ) -> RobotModel:
+        """The model of a robot description (see the class arguments); e.g. ``RobotModel.from_description("fr3")``."""
+        return cls(robot, armature=armature, tool_length=tool_length)
+
+    @property
+    def name(self) -> str:
+        """The robot's name (from its description)."""
+        return self.description.name
 
     # -- limits --------------------------------------------------------------------------------
     @property
@@ -133,6 +158,8 @@ class RobotModel:
             J_B,
             self._R_links,
         )
+        if self._flange_rotation is not None:  # a flange frame turned against the last joint's frame
+            R = R @ self._flange_rotation
         Q = np.empty(4)
         rotation_to_quaternion(R, Q)
         M = pin.crba(self.pin_model, self.pin_data, q).copy()

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from importlib import resources
 from pathlib import Path
 
@@ -141,7 +141,9 @@ def build(config: ScenarioConfig) -> ScenarioSetup:
 
 
 def _build(cfg: ScenarioConfig) -> ScenarioSetup:
-    robot = RobotModel(armature=cfg.plant.armature)
+    robot = RobotModel(cfg.robot, armature=cfg.plant.armature)
+    desc = robot.description
+    start_q = np.array(cfg.start_q) if cfg.start_q is not None else desc.start_q.copy()
     demos = [Demonstration.from_npz(demo_path(m.demo)) for m in cfg.task]
     dmp_params = cfg.dmp.to_params()
     dmps = [VirtualDMP.learn(d, dmp_params) for d in demos]
@@ -154,10 +156,16 @@ def _build(cfg: ScenarioConfig) -> ScenarioSetup:
         else:
             goals.append(None if m.goal.point is None else np.array(m.goal.point))
     avoid = cfg.avoidance.to_params() if cfg.avoidance is not None else None
+    if avoid is not None and cfg.avoidance is not None and "self_pairs" not in cfg.avoidance.model_fields_set:
+        avoid = replace(avoid, self_pairs=desc.self_pairs)  # the robot's own pairs unless the scenario sets them
+    ctrl_params = cfg.controller.to_params()
+    if desc.gains:  # the robot's nominal impedance unless the scenario sets it
+        gains = {k: np.array(v) for k, v in desc.gains.items() if k not in cfg.controller.model_fields_set}
+        ctrl_params = replace(ctrl_params, **gains)
     controller = Controller(
         robot,
         dmps,
-        cfg.controller.to_params(),
+        ctrl_params,
         avoidance=avoid,
         safety=cfg.safety.to_params(),
         dt=cfg.plant.control_dt,
@@ -206,9 +214,10 @@ def _build(cfg: ScenarioConfig) -> ScenarioSetup:
         capsules=capsules,
         solids=solids,
         columns=scene.columns,
+        robot=desc,
     )
     try:
-        plant = cell.make_plant(p.control_dt, np.array(cfg.start_q))
+        plant = cell.make_plant(p.control_dt, start_q)
     except ConfigError as exc:
         raise ScenarioError(f"scenario {cfg.name!r}: plant.{exc}") from exc
     return ScenarioSetup(cfg, robot, demos, controller, scene, cell, plant)

@@ -320,8 +320,14 @@ class ScenarioConfig(_Strict, Generic[ChecksT]):
     name: str = Field(description="the scenario's name; a shipped scenario's name selects its checks and report")
     description: str = Field("", description="one line on what happens")
     duration: float = Field(gt=0, le=86400.0, allow_inf_nan=False, description="simulated time, at most a day [s]")
-    start_q: Annotated[list[float], Field(min_length=7, max_length=7)] = Field(
-        description="the robot's joint angles at t = 0 [rad]"
+    robot: str = Field(
+        "iiwa14",
+        min_length=1,
+        description="the robot: a shipped one (iiwa14, fr3) or a robot description YAML (docs/robots.md), "
+        "relative to the scenario file",
+    )
+    start_q: Annotated[list[float], Field(min_length=7, max_length=7)] | None = Field(
+        None, description="the robot's joint angles at t = 0 [rad] (null: the robot description's start_q)"
     )
     plant: PlantConfig = Field(default_factory=lambda: PlantConfig(), description="the simulated plant")
     controller: ControllerConfig = Field(

@@ -72,7 +72,8 @@ def config_data(spec: str | Path) -> dict[str, Any]:
     """The unvalidated mapping of a shipped scenario (by name) or of a scenario file (by path).
 
     A relative ``task.*.demo`` of a file that exists next to it is made absolute (it wins over a shipped
-    demonstration of the same name), so a scenario folder can carry its own demonstrations.
+    demonstration of the same name), so a scenario folder can carry its own demonstrations; a relative ``robot``
+    file is taken relative to the scenario file.
     """
     if is_name(spec):
         return default_config(str(spec))
@@ -84,6 +85,9 @@ def config_data(spec: str | Path) -> dict[str, Any]:
             beside = path.parent / demo
             if beside.is_file():
                 movement["demo"] = str(beside.resolve())
+    robot = data.get("robot")
+    if isinstance(robot, str) and robot.lower().endswith((".yaml", ".yml", ".urdf")) and not Path(robot).is_absolute():
+        data["robot"] = str((path.parent / robot).resolve())
     return data
 
 

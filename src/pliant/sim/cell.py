@@ -1,4 +1,4 @@
-"""The simulated cell of a run: the iiwa14 scene with its obstacle bodies, its ground truth, and the plant.
+"""The simulated cell of a run: the robot's scene with its obstacle bodies, its ground truth, and the plant.
 
 :func:`build_cell` turns a list of obstacle spheres (virtual: drawn only; physical: a mass on a spring with the
 ISO/TS 15066 body model of a region), obstacle capsules and oriented boxes (virtual: drawn only, no contact) and
@@ -11,6 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import TypeAlias
 
 import mujoco
@@ -18,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from pliant.body.iso15066 import BodyRegion, effective_mass, stiffness
+from pliant.robot.description import RobotDescription
 from pliant.sim.furniture import Furniture, add_furniture
 from pliant.sim.ground_truth import GroundTruth, PhysicalBody
 from pliant.sim.plant import MuJoCoPlant
@@ -126,6 +128,7 @@ def build_cell(
     capsules: Sequence[CapsuleBody] = (),
     solids: Sequence[BoxBody] = (),
     columns: Sequence[tuple[str, int]] | None = None,
+    robot: str | Path | RobotDescription | None = None,
 ) -> SimCell:
     """Compile the cell: the robot on its workbench, one mocap-driven body per obstacle, and the boxes.
 
@@ -139,11 +142,13 @@ def build_cell(
         solids: The obstacle boxes, in the row order of the true obstacles' ``box_centers``.
         columns: Order of the ground truth's per-obstacle columns, as (shape, row) pairs (see
             :class:`~pliant.sim.ground_truth.GroundTruth`); None: spheres, then capsules, then boxes.
+        robot: The robot (a shipped robot's name, a description YAML or a :class:`RobotDescription`; the iiwa14
+            when None).
 
     Raises:
         ConfigError: A radius, size, body parameter or name is invalid.
     """
-    builder = SceneBuilder(options)
+    builder = SceneBuilder(options, robot)
     mocap: list[str] = []
     pending: list[tuple[int, str, BodyRegion]] = []
     for slot, sphere in enumerate(spheres):
@@ -181,6 +186,7 @@ def build_cell(
         mocap,
         physical,
         box_names,
+        builder.description.elbow_link,
         obstacle_capsules=[c.name for c in capsules],
         obstacle_boxes=[b.name for b in solids],
         columns=columns,

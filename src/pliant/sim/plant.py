@@ -9,7 +9,6 @@ from numpy.typing import ArrayLike
 from pliant._types import FloatArray
 from pliant.control.state import RobotState
 from pliant.errors import ConfigError
-from pliant.robot.description import FLANGE_FRAME
 from pliant.sim.scene import FLANGE_SITE
 
 
@@ -40,7 +39,7 @@ class MuJoCoPlant:
         self._v_index: slice | np.ndarray = slice(0, n_j) if np.array_equal(self.vadr, np.arange(n_j)) else self.vadr
         self.n = len(joint_names)
         self._flange_site = model.site(FLANGE_SITE).id
-        self._flange_body = model.body(FLANGE_FRAME).id
+        self._flange_body = int(model.site_bodyid[self._flange_site])
         self._force = np.zeros(3)
         self._pushing = False
         self._jac = np.zeros((3, model.nv))

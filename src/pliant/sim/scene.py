@@ -1,4 +1,4 @@
-"""The MuJoCo scene: the iiwa14 compiled from the same URDF as the controller's model, plus the cell.
+"""The MuJoCo scene: the robot compiled from the same URDF as the controller's model, plus the cell.
 
 The builder adds what a URDF cannot say: torque motors with the effort limits as control ranges,
 the workbench plane at z = 0, joint damping, friction and rotor armature (the same armature as the
@@ -21,12 +21,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from pliant.errors import ConfigError
-from pliant.robot.description import (
-    DEFAULT_ARMATURE,
-    DEFAULT_JOINT_DAMPING,
-    FLANGE_FRAME,
-    RobotDescription,
-)
+from pliant.robot.description import DEFAULT_JOINT_DAMPING, RobotDescription
 
 ROBOT_CONTYPE, ROBOT_CONAFFINITY = 1, 2
 OBSTACLE_CONTYPE, OBSTACLE_CONAFFINITY = 2, 1
@@ -41,7 +36,7 @@ ROBOT_VISUAL_GROUP = 1
 ROBOT_RGBA = (1.0, 0.42, 0.0, 1.0)
 JOINT_RGBA = (0.22, 0.22, 0.24, 1.0)
 FLANGE_RGBA = (0.05, 0.05, 0.05, 1.0)
-#: Radius [m] of the drawn link bodies of the iiwa14, base link 0 to link 7 (slimmer than the capsule cover).
+#: Radius [m] of the drawn link bodies, base link to link 7, of a robot whose description gives none.
 LINK_RADII = (0.11, 0.085, 0.085, 0.075, 0.075, 0.065, 0.065, 0.05)
 
 
@@ -51,7 +46,8 @@ class PlantOptions:
 
     Attributes:
         timestep: Physics step [s].
-        armature: Rotor inertia per joint [kg m^2]; use the controller model's value.
+        armature: Rotor inertia per joint [kg m^2]; use the controller model's value (None: the robot
+            description's).
         joint_damping: Viscous joint friction [Nms/rad].
         joint_friction: Coulomb joint friction (MuJoCo frictionloss) [Nm].
         payload_mass: Unmodelled point-like payload at the flange [kg] (0: none).
@@ -61,7 +57,7 @@ class PlantOptions:
     """
 
     timestep: float = 0.001
-    armature: float = DEFAULT_ARMATURE
+    armature: float | None = None
     joint_damping: float = DEFAULT_JOINT_DAMPING
     joint_friction: float = 0.0
     payload_mass: float = 0.0
@@ -74,6 +70,8 @@ class PlantOptions:
             raise ConfigError(f"timestep: expected 0 < dt <= 0.01 s, got {self.timestep}")
         for name in ("armature", "joint_damping", "joint_friction", "payload_mass"):
             value = getattr(self, name)
+            if value is None and name == "armature":
+                continue
             if not np.isfinite(value) or value < 0.0:
                 raise ConfigError(f"{name}: expected a finite value >= 0, got {value}")
         if self.integrator not in _INTEGRATORS:
@@ -88,22 +86,26 @@ _INTEGRATORS = {
 
 
 class SceneBuilder:
-    """Build an ``MjModel`` of the iiwa14 cell step by step, then :meth:`compile` it.
+    """Build an ``MjModel`` of the robot's cell step by step, then :meth:`compile` it.
 
     Args:
         options: Plant properties.
-        urdf_path: The URDF (the shipped iiwa14 when ``None``).
+        robot: The robot: a shipped robot's name, a description YAML or a loaded :class:`RobotDescription`
+            (the iiwa14 when ``None``).
         tool_length: Extension of the last capsule beyond the flange [m] (as in ``RobotModel``).
     """
 
     def __init__(
         self,
         options: PlantOptions | None = None,
-        urdf_path: str | Path | None = None,
+        robot: str | Path | RobotDescription | None = None,
         tool_length: float = 0.0,
     ) -> None:
         self.options = options or PlantOptions()
-        self.description = RobotDescription.load(urdf_path, tool_length=tool_length)
+        if isinstance(robot, RobotDescription):
+            self.description = robot
+        else:
+            self.description = RobotDescription.load(robot, tool_length=tool_length)
         spec = mujoco.MjSpec.from_file(str(self.description.urdf_path))
         spec.compiler.inertiafromgeom = mujoco.mjtInertiaFromGeom.mjINERTIAFROMGEOM_FALSE
         spec.compiler.fusestatic = False
@@ -114,7 +116,7 @@ class SceneBuilder:
         self.spec = spec
         self._obstacle_names: list[str] = []
         self._add_robot_extras()
-        add_robot_visuals(spec)
+        add_robot_visuals(spec, self.description.base_frame, self.description.visual_radii or LINK_RADII)
         if self.options.floor:
             spec.worldbody.add_geom(
                 name="workbench",
@@ -130,9 +132,10 @@ class SceneBuilder:
 
     def _add_robot_extras(self) -> None:
         o, d, spec = self.options, self.description, self.spec
-        for name, effort in zip(d.joint_names, d.effort_limit, strict=True):
+        armature = d.armature if o.armature is None else np.full(d.dof, o.armature)
+        for name, effort, arm in zip(d.joint_names, d.effort_limit, armature, strict=True):
             joint = spec.joint(name)
-            joint.armature = o.armature
+            joint.armature = float(arm)
             joint.damping = [o.joint_damping, 0.0, 0.0]
             joint.frictionloss = o.joint_friction
             spec.add_actuator(
@@ -142,7 +145,9 @@ class SceneBuilder:
                 ctrllimited=True,
                 ctrlrange=[-effort, effort],
             )
-        flange = spec.body(FLANGE_FRAME)
+        flange = spec.body(d.flange_frame)
+        if flange is None:
+            raise ConfigError(f"the flange frame {d.flange_frame!r} is not a body of MuJoCo's model of {d.urdf_path}")
         flange.add_site(name=FLANGE_SITE, size=[0.01, 0, 0], rgba=[0.1, 0.1, 0.9, 1.0])
         for cap in d.capsules:
             body = spec.body(cap.link)
@@ -302,11 +307,13 @@ class SceneBuilder:
         return self.spec.compile()
 
 
-def add_robot_visuals(spec: mujoco.MjSpec, base: str = "iiwa_link_0") -> None:
+def add_robot_visuals(
+    spec: mujoco.MjSpec, base: str = "iiwa_link_0", radii: tuple[float, ...] | list[float] = LINK_RADII
+) -> None:
     """Draw the serial chain from ``base`` with link-shaped primitives (no meshes are shipped).
 
-    Per link frame: an orange capsule from the frame origin to the next joint's origin (radius
-    :data:`LINK_RADII`) and a dark grey housing cylinder along the frame's z axis, which is the link's own
+    Per link frame: an orange capsule from the frame origin to the next joint's origin (radius ``radii``, by
+    default :data:`LINK_RADII`) and a dark grey housing cylinder along the frame's z axis, which is the link's own
     joint axis; the base is a grey pedestal and the last link carries a black flange. The geoms are visual
     only (``contype = conaffinity = 0``, zero mass, group :data:`ROBOT_VISUAL_GROUP`): contacts and the true
     clearance use the capsule cover alone.
@@ -315,7 +322,7 @@ def add_robot_visuals(spec: mujoco.MjSpec, base: str = "iiwa_link_0") -> None:
     index = 0
     while body is not None:
         children = list(body.bodies)
-        radius = LINK_RADII[min(index, len(LINK_RADII) - 1)]
+        radius = radii[min(index, len(radii) - 1)]
         if index == 0:
             tip = np.asarray(children[0].pos, dtype=float) if children else np.array([0.0, 0.0, 0.1])
             _visual(body, "cylinder", JOINT_RGBA, size=[radius, tip[2] / 2.0, 0], pos=[0.0, 0.0, tip[2] / 2.0])
@@ -351,9 +358,11 @@ def _visual(body, kind: str, rgba: tuple[float, ...], **geom: object) -> None:  
     )
 
 
-def build_robot_model(options: PlantOptions | None = None, urdf_path: str | Path | None = None) -> mujoco.MjModel:
-    """The iiwa14 on its workbench with no obstacles."""
-    return SceneBuilder(options, urdf_path).compile()
+def build_robot_model(
+    options: PlantOptions | None = None, robot: str | Path | RobotDescription | None = None
+) -> mujoco.MjModel:
+    """The robot (the iiwa14 when ``None``) on its workbench with no obstacles."""
+    return SceneBuilder(options, robot).compile()
 
 
 def _positive(value: float, name: str) -> float:

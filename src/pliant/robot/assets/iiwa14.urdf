@@ -2,8 +2,8 @@
 <!-- KUKA LBR iiwa 14 R820 for pliant. Written by hand from published figures; see PROVENANCE.md beside this file.
      Kinematics (joint origins, axes) and limits: Drake iiwa14_no_collision.urdf (KUKA data sheet values).
      Masses and centres of mass: Drake iiwa14_no_collision.urdf. Inertia diagonals: Drake values with the
-     MuJoCo Menagerie inertial-frame orientations applied (links 1, 2, 4, 6: smallest moment about the long axis).
-     Capsules (pliant_capsule elements, ignored by URDF parsers): docs/algorithm.md §2.4, radii "enclosing" set. -->
+     MuJoCo Menagerie inertial-frame orientations applied (links 1, 2, 4, 6: smallest moment about the long axis). -->
+<!-- The capsule cover, base and flange frames and armature are in iiwa14.yaml beside this file. -->
 <robot name="iiwa14">
   <link name="iiwa_link_0">
     <inertial>
@@ -129,11 +129,4 @@
     <child link="iiwa_link_ee"/>
     <origin xyz="0 0 0.045" rpy="0 0 0"/>
   </joint>
-  <!-- Capsule cover (paper Sec. III-C): A = origin of the link frame, B given in the link frame. -->
-  <pliant_capsule name="C1" link="iiwa_link_2" a="0 0 0" b="0 0.2045 0" radius="0.135" weight="1"/>
-  <pliant_capsule name="C2" link="iiwa_link_3" a="0 0 0" b="0 0 0.2155" radius="0.12" weight="1"/>
-  <pliant_capsule name="C3" link="iiwa_link_4" a="0 0 0" b="0 0.1845 0" radius="0.125" weight="2"/>
-  <pliant_capsule name="C4" link="iiwa_link_5" a="0 0 0" b="0 0 0.2155" radius="0.11" weight="2"/>
-  <pliant_capsule name="C5" link="iiwa_link_6" a="0 0 0" b="0 0.081 0" radius="0.115" weight="2"/>
-  <pliant_capsule name="C6" link="iiwa_link_7" a="0 0 0" b="0 0 0.045" radius="0.07" weight="2"/>
 </robot>
