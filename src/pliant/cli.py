@@ -122,21 +122,21 @@ def _print_report(report: dict[str, Any]) -> None:
 
 # -- commands ---------------------------------------------------------------------------------------
 def _cmd_info(args: argparse.Namespace) -> int:
-    """Load the iiwa14 in Pinocchio and MuJoCo and print its kinematics at a nominal pose."""
+    """Load the robot in Pinocchio and MuJoCo and print its kinematics at a nominal pose."""
     import numpy as np
 
-    from pliant.robot.description import Q_START
     from pliant.robot.model import RobotModel
     from pliant.sim.cell import build_cell
 
-    q = np.asarray(args.q if args.q is not None else Q_START, dtype=float)
-    robot = RobotModel()
+    robot = RobotModel(args.robot)
+    q = np.asarray(args.q if args.q is not None else robot.description.start_q, dtype=float)
     kin = robot.update(q, np.zeros(robot.dof))
-    plant = build_cell([]).make_plant(0.001, q)  # at rest: MuJoCo's bias force is its gravity torque
+    plant = build_cell([], robot=robot.description).make_plant(0.001, q)  # at rest: bias = gravity
     p_mj, g_mj, M = plant.flange_position(), plant.bias_torque(), plant.mass_matrix()
     np.set_printoptions(precision=4, suppress=True)
     print(
-        f"robot        : {robot.description.urdf_path.name} ({robot.dof} joints, armature {robot.armature[0]} kg m^2)"
+        f"robot        : {robot.name}, {robot.description.urdf_path.name} ({robot.dof} joints, "
+        f"armature {robot.armature[0]} kg m^2, flange {robot.description.flange_frame})"
     )
     print(f"q [rad]      : {q}")
     print(f"flange p [m] : {kin.p}   (MuJoCo {p_mj}, |diff| {np.linalg.norm(kin.p - p_mj):.1e})")
@@ -307,7 +307,8 @@ Subparsers = Any  # argparse's private _SubParsersAction
 
 def _add_info(sub: Subparsers) -> argparse.ArgumentParser:
     p = sub.add_parser("info", help="load the robot in Pinocchio and MuJoCo and print its kinematics")
-    p.add_argument("--q", type=float, nargs=7, default=None, help="joint configuration [rad]")
+    p.add_argument("--q", type=float, nargs=7, default=None, help="joint configuration [rad] (default: start_q)")
+    p.add_argument("--robot", default="iiwa14", help="a shipped robot (iiwa14, fr3) or a robot description YAML")
     p.set_defaults(func=_cmd_info)
     return p
 

@@ -257,7 +257,8 @@ def fig_joint_torques(log: RunLog) -> Figure | None:
     tau = channel(log, "tau_cmd")
     if tau is None:
         return None
-    lim = RobotDescription.load().effort_limit
+    logged = log.meta.get("robot_limits", {}).get("tau_max")
+    lim = np.asarray(logged) if logged else RobotDescription.load().effort_limit
     fig, axes = plt.subplots(4, 2, figsize=(9.0, 8.0), sharex=True)
     fig.suptitle(_title(log, "joint torques vs limits"))
     flat = axes.ravel()

@@ -35,7 +35,9 @@ class AvoidanceParams:
         lambda_c: Regulariser λ_c of law A, in the units of ||q̇_c|| = ||∂m/∂q|| [m/rad].
         velocity_fraction: q̇_obs is scaled uniformly so that ``|q̇_obs,k| <= fraction * limit_k``.
         self_collision: Add the robot's own capsules as virtual obstacles (docs/algorithm.md §6.7).
-        self_pairs: Unordered capsule pairs (1-based) used when ``self_collision`` is on.
+        self_pairs: Unordered capsule pairs (1-based) used when ``self_collision`` is on (None: the robot
+            description's ``self_collision_pairs``, filled in by the :class:`~pliant.control.controller.Controller`;
+            :data:`DEFAULT_SELF_PAIRS`, the iiwa14's, where no robot is known).
         obstacle_slots: Fixed number of obstacle slots N of eq. (11); absent slots count as H = ρ so that m
             does not jump when obstacles appear (docs/algorithm.md §6.3). 0 means N = number of obstacles present.
         saturation: ``"hard"`` (``min(d, ρ)``, default) or ``"soft"`` (softplus with steepness ``beta``).
@@ -65,7 +67,7 @@ class AvoidanceParams:
     lambda_c: float = 0.1
     velocity_fraction: float = 0.5
     self_collision: bool = False
-    self_pairs: tuple[tuple[int, int], ...] = DEFAULT_SELF_PAIRS
+    self_pairs: tuple[tuple[int, int], ...] | None = None
     obstacle_slots: int = 0
     saturation: Literal["hard", "soft"] = "hard"
     beta: float = 50.0
@@ -108,6 +110,8 @@ class AvoidanceParams:
             raise ConfigError(f"AvoidanceParams.saturation: expected 'hard' or 'soft', got {self.saturation!r}")
         if not isinstance(self.obstacle_slots, int) or self.obstacle_slots < 0:
             raise ConfigError(f"AvoidanceParams.obstacle_slots: expected an int >= 0, got {self.obstacle_slots!r}")
+        if self.self_pairs is None:
+            return
         pairs = tuple(tuple(p) for p in self.self_pairs)
         for p in pairs:
             if len(p) != 2 or not all(isinstance(k, int) and k >= 1 for k in p) or p[0] == p[1]:

@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike
 from pliant._types import FloatArray
 from pliant._validate import as_array
 from pliant.avoidance._kernels import BOX_WIDTH, KernelParams, Workspace, avoidance_kernel, pack_boxes
-from pliant.avoidance.params import AvoidanceParams
+from pliant.avoidance.params import DEFAULT_SELF_PAIRS, AvoidanceParams
 from pliant.errors import ConfigError, ShapeError
 from pliant.geometry.obstacles import Obstacles
 from pliant.robot.kinematics import Kinematics
@@ -115,9 +115,10 @@ class AvoidanceField:
         pairs_arr = _NO_PAIRS
         self._self_rows = ()
         if p.self_collision:
-            pairs = [(a - 1, b - 1) if a < b else (b - 1, a - 1) for a, b in p.self_pairs]
+            given = DEFAULT_SELF_PAIRS if p.self_pairs is None else p.self_pairs
+            pairs = [(a - 1, b - 1) if a < b else (b - 1, a - 1) for a, b in given]
             if max(max(q) for q in pairs) >= c:
-                raise ConfigError(f"self_pairs: expected capsule indices <= {c}, got {p.self_pairs}")
+                raise ConfigError(f"self_pairs: expected capsule indices <= {c}, got {given}")
             cols = sorted({b for _, b in pairs})
             pairs_arr = np.array([(a, b, cols.index(b)) for a, b in pairs], np.int64)
             self._self_rows = tuple(cols)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -166,6 +166,8 @@ class Controller:
         self.dt = float(dt)
         self.impedance = ImpedanceLaw(self.params, robot)
         self.nullspace = NullspaceDamping(self.params.nullspace_damping, self.params.nullspace_basis)
+        if avoidance is not None and avoidance.self_pairs is None and robot.description.self_pairs:
+            avoidance = replace(avoidance, self_pairs=robot.description.self_pairs)  # the robot's own pairs
         use_avoid = avoidance is not None and self.params.use_avoidance
         self.avoidance = AvoidanceField(avoidance, robot.velocity_limit) if use_avoid and avoidance else None
         #: Nullspace-first split of q_dot_obs (§5.6); None: the paper's eq. (6).

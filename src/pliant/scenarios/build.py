@@ -156,8 +156,6 @@ def _build(cfg: ScenarioConfig) -> ScenarioSetup:
         else:
             goals.append(None if m.goal.point is None else np.array(m.goal.point))
     avoid = cfg.avoidance.to_params() if cfg.avoidance is not None else None
-    if avoid is not None and cfg.avoidance is not None and "self_pairs" not in cfg.avoidance.model_fields_set:
-        avoid = replace(avoid, self_pairs=desc.self_pairs)  # the robot's own pairs unless the scenario sets them
     ctrl_params = cfg.controller.to_params()
     if desc.gains:  # the robot's nominal impedance unless the scenario sets it
         gains = {k: np.array(v) for k, v in desc.gains.items() if k not in cfg.controller.model_fields_set}

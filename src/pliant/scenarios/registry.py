@@ -23,11 +23,20 @@ from pliant.sim.log import RunLog
 if TYPE_CHECKING:
     from pliant.scenarios.build import ScenarioSetup
 
-_MODULES: dict[str, ModuleType] = {m.NAME: m for m in (s1_three_spheres, s2_elbow, s3_push, s4_assembly)}
+_PAPER = (s1_three_spheres, s2_elbow, s3_push, s4_assembly)
+
+#: Robots besides the iiwa14 whose variants of the paper's scenarios ship as ``configs/<scenario>_<robot>.yaml``:
+#: the same experiment and report, with demonstrations and obstacle placements that fit that robot.
+ROBOT_VARIANTS = ("fr3",)
+
+_MODULES: dict[str, ModuleType] = {m.NAME: m for m in _PAPER}
+_MODULES.update(
+    {f"{m.NAME}_{r}": m for m in _PAPER for r in ROBOT_VARIANTS if config_path(f"{m.NAME}_{r}").is_file()}
+)
 
 
 def names() -> list[str]:
-    """Registered scenario names."""
+    """Registered scenario names (the paper's four, then their variants for other robots)."""
     return list(_MODULES)
 
 

@@ -67,6 +67,8 @@ def run_config(config: ScenarioConfig, *, progress: bool = False) -> tuple[RunLo
     q_lower, q_upper = robot.position_limits
     log.meta.update(
         scenario=cfg.name,
+        robot=robot.description.name,
+        joint_names=list(robot.description.joint_names),
         tau0=[float(dmp.tau0) for dmp in ctrl.dmps],
         nominal_duration=setup.nominal_duration,
         robot_limits={

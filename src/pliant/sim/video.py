@@ -256,7 +256,7 @@ def replay_log(
         model: The scenario's scene, as simulated.
         log: The run log (``t``, ``q``, and the pose channels or ``obstacle_centers``).
         out_path: The ``.mp4`` file.
-        joint_names: The robot's joints in log order (the shipped iiwa14's when None).
+        joint_names: The robot's joints in log order (None: the log's ``joint_names``, else the iiwa14's).
         obstacle_names: Names of the logged obstacles (default ``meta["obstacle_names"]``).
         fps, width, height, progress, show_capsules: As for :func:`render_video`.
         camera: A model camera (name or id), an ``MjvCamera``, None for MuJoCo's default free camera, or
@@ -312,7 +312,8 @@ def pose_setter(
     if joint_names is None:
         from pliant.robot.description import RobotDescription
 
-        joint_names = RobotDescription.load().joint_names
+        logged = log.meta.get("joint_names")
+        joint_names = tuple(logged) if logged else RobotDescription.load().joint_names
     q = log["q"]
     qadr = np.array([model.joint(n).qposadr[0] for n in joint_names])
     if q.ndim != 2 or q.shape[1] != len(qadr):

@@ -83,7 +83,7 @@ def view_log(
     Args:
         model: The scenario's scene (``mujoco.MjModel``), as simulated.
         log: The run log (``t``, ``q``; optionally ``obstacle_centers`` (T, N, 3) with ``meta["obstacle_names"]``).
-        joint_names: The robot's joints in log order (the shipped iiwa14's when None).
+        joint_names: The robot's joints in log order (None: the log's ``joint_names``, else the iiwa14's).
         tracks: More mocap bodies to move: body name -> positions (T, 3) [m] per log tick (e.g. a chassis).
         speed: Playback speed relative to simulated time [-].
         loop: Start again at the end (else hold the last frame).
@@ -104,7 +104,8 @@ def view_log(
     if joint_names is None:
         from pliant.robot.description import RobotDescription
 
-        joint_names = RobotDescription.load().joint_names
+        logged = log.meta.get("joint_names")
+        joint_names = tuple(logged) if logged else RobotDescription.load().joint_names
     q, t = log["q"], log["t"]
     qadr = np.array([model.joint(n).qposadr[0] for n in joint_names])
     if q.ndim != 2 or q.shape[1] != len(qadr) or len(q) == 0:
