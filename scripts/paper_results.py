@@ -53,6 +53,12 @@ VARIANTS: list[tuple[str, str, list[str]]] = [
     ("S2, nullspace-first split", "s2_elbow", ["controller.obstacle_split=nullspace_first"]),
     ("S3, realistic sensor", "s3_push", REALISTIC),
     ("S4, realistic sensor", "s4_assembly", REALISTIC),
+    # issue 11: the four scenarios on the Franka FR3 (configs/*_fr3.yaml)
+    ("S1 on the FR3", "s1_three_spheres_fr3", []),
+    ("S2 on the FR3, default k_v = tau0", "s2_elbow_fr3", []),
+    ("S2 on the FR3, printed k_v = 1", "s2_elbow_fr3", ["dmp.k_v=1.0"]),
+    ("S3 on the FR3", "s3_push_fr3", []),
+    ("S4 on the FR3", "s4_assembly_fr3", []),
 ]
 
 

@@ -87,6 +87,7 @@ class RobotDescription:
         flange_rotation: Flange orientation in the last joint's frame, shape (3, 3).
         base_frame: The frame at the robot's base.
         elbow_link: The link reported as the elbow.
+        elbow_index: 1-based index of the joint that moves the elbow link.
         capsules: The capsule cover.
         armature: Rotor inertia per joint [kg m^2], shape (n,).
         start_q: The start configuration [rad], shape (n,).
@@ -111,6 +112,7 @@ class RobotDescription:
     flange_rotation: FloatArray
     base_frame: str
     elbow_link: str
+    elbow_index: int
     capsules: tuple[CapsuleSpec, ...]
     armature: FloatArray
     start_q: FloatArray
@@ -169,7 +171,7 @@ class RobotDescription:
         flange = frame(spec.flange_frame, "flange_frame", moving=True)
         if flange.parentJoint != DOF:
             raise ModelError(f"{where}: flange_frame {spec.flange_frame!r}: expected a frame on the last link")
-        frame(spec.elbow_link, "elbow_link", moving=True)
+        elbow = frame(spec.elbow_link, "elbow_link", moving=True)
         capsules = tuple(_capsule(spec, model, frame, c) for c in spec.capsules)
         if tool_length > 0.0:
             last = capsules[-1]
@@ -213,6 +215,7 @@ class RobotDescription:
             flange_rotation=_frozen(flange.placement.rotation.copy()),
             base_frame=spec.base_frame,
             elbow_link=spec.elbow_link,
+            elbow_index=int(elbow.parentJoint),
             capsules=capsules,
             armature=_frozen(armature),
             start_q=_frozen(start_q),

@@ -22,7 +22,17 @@ TITLE = "A sphere passes the elbow, avoided mostly in the nullspace (Figs. 3c-d,
 #: The report compares with the same run without obstacles (flange deviation, elbow displacement).
 NEEDS_FREE_RUN = True
 
-ELBOW_CAPSULES = (1, 2, 3)  # C2 (upper arm), C3 (forearm), C4 (0-based indices into true_clearance)
+#: The iiwa14's capsules around the elbow, C2 (upper arm), C3, C4 (forearm): 0-based indices into true_clearance,
+#: for logs that do not record their robot's capsule links.
+ELBOW_CAPSULES = (1, 2, 3)
+
+
+def elbow_capsules(log: RunLog) -> list[int]:
+    """The capsules on the elbow link and its two neighbours (0-based columns of ``true_clearance``)."""
+    links, elbow = log.meta.get("capsule_links"), log.meta.get("elbow_link_index")
+    if not links or elbow is None:
+        return list(ELBOW_CAPSULES)
+    return [i for i, link in enumerate(links) if abs(int(link) - int(elbow)) <= 1]
 
 
 class Checks(config.Checks):
@@ -41,7 +51,7 @@ def report(log: RunLog, free: RunLog | None = None) -> dict[str, Any]:
     """Elbow clearance; elbow displacement and flange deviation from the obstacle-free run while avoiding."""
     checks = Checks.model_validate(log.config.get("checks", {}))
     out = base_report(log, checks.settle_window)
-    out["elbow_clearance_m"] = float(np.nanmin(log["true_clearance"][:, list(ELBOW_CAPSULES)]))
+    out["elbow_clearance_m"] = float(np.nanmin(log["true_clearance"][:, elbow_capsules(log)]))
     flange, seconds = deviation_while_avoiding(log, "p", "reference_free_p")
     elbow, _ = deviation_while_avoiding(log, "elbow", "reference_free_elbow")
     out["avoiding_s"] = seconds

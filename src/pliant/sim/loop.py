@@ -83,7 +83,9 @@ def run_closed_loop(
         desc: Progress-bar label.
     """
     n_ticks = round(duration / plant.control_dt)
-    log = RunLog.allocate(n_ticks, ground_truth.channels if ground_truth is not None else None)
+    # one column per capsule of this robot's cover (CHANNELS holds the iiwa14's 6)
+    extra = {"capsule_min_distance": (len(controller.robot.capsule_radius),)}
+    log = RunLog.allocate(n_ticks, {**extra, **(ground_truth.channels if ground_truth is not None else {})})
     bar = tqdm(total=n_ticks, desc=desc, unit="tick", disable=not progress, mininterval=0.5, leave=False)
     wall = time.perf_counter()
     empty = WorldSample()
