@@ -1,4 +1,4 @@
-"""Command line: ``pliant info | list | validate | run | view | figures | export | bench | campaign``.
+"""Command line: ``pliant info | list | validate | run | drive | view | figures | export | bench | campaign``.
 
 A scenario is a shipped name (``pliant list``) or the path of a YAML scenario file (docs/scenarios.md):
 a name has no ``.yaml``/``.yml`` suffix and no path separator.
@@ -200,6 +200,44 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return EXIT_OK if all(result.report.get("passed", {}).values()) else EXIT_FAILED
 
 
+def _stderr(line: str) -> None:
+    print(line, file=sys.stderr, flush=True)
+
+
+def _cmd_drive(args: argparse.Namespace) -> int:
+    """Run a scenario's task on a real robot (or franka-sim) through FrankaDriver; one summary line."""
+    from pliant.drivers.drive import drive
+    from pliant.drivers.franka import FrankaDriver, import_pylibfranka
+    from pliant.scenarios import registry
+    from pliant.scenarios.build import build
+
+    import_pylibfranka()  # pylibfranka missing: one line, before anything is built
+    config = registry.load(args.scenario, args.set)
+    if config.robot != args.robot:
+        raise ConfigError(f"scenario {config.name!r}: expected a task for robot {args.robot!r}, got {config.robot!r}")
+    if args.duration is not None and not args.duration > 0:
+        raise ConfigError(f"--duration: expected a time > 0 s, got {args.duration}")
+    out = check_out_file(Path(args.out) / "log.h5") if args.out else None
+    setup = build(config)
+    safety = setup.controller.safety
+    driver = FrankaDriver(
+        args.host, setup.robot, safety=safety, hold_damping=safety.params.hold_damping, realtime=args.rt_priority
+    )
+    try:
+        driver.connect()  # an unreachable robot: ConfigError naming the host
+        duration = args.duration if args.duration is not None else config.duration
+        notice = f"pliant drive: {config.name} on {args.host}: running for {duration:g} s (Ctrl-C stops)"
+        result = drive(setup, driver, args.duration, go_home=not args.no_home, on_start=lambda: _stderr(notice))
+    finally:
+        driver.close()
+    print(f"{config.name} on {args.host}: {result.summary()}")
+    if out is not None:
+        result.log.save(out)
+    if result.interrupted:
+        return 130
+    return EXIT_FAILED if result.faults else EXIT_OK
+
+
 def _cmd_view(args: argparse.Namespace) -> int:
     """Replay a run in MuJoCo's interactive viewer (needs a display)."""
     import numpy as np
@@ -339,6 +377,22 @@ def _add_run(sub: Subparsers) -> argparse.ArgumentParser:
     return p
 
 
+def _add_drive(sub: Subparsers) -> argparse.ArgumentParser:
+    p = sub.add_parser("drive", help="run a scenario's task on a Franka robot (or franka-sim) through libfranka")
+    p.add_argument("scenario", help=SCENARIO_HELP)
+    p.add_argument("--robot", required=True, choices=["fr3"], help="the robot behind HOST (the scenario's robot)")
+    p.add_argument("--host", required=True, help="the robot's address (franka-sim: its 127.0.0.x)")
+    p.add_argument("--duration", type=float, help="robot time to run [s] (default: the scenario's duration)")
+    p.add_argument("--out", help="write the run log to OUT/log.h5")
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key")
+    p.add_argument("--no-home", action="store_true", help="start the task where the robot is (no move to start_q)")
+    p.add_argument(
+        "--rt-priority", type=_count(0), default=0, help="SCHED_FIFO priority of the control loop (root; 0: none)"
+    )
+    p.set_defaults(func=_cmd_drive)
+    return p
+
+
 def _add_view(sub: Subparsers) -> argparse.ArgumentParser:
     p = sub.add_parser("view", help="replay a run in MuJoCo's interactive viewer (needs a display)")
     p.add_argument("log", help="run folder (with log.h5) or a log file")
@@ -390,6 +444,7 @@ COMMANDS: list[Callable[[Subparsers], argparse.ArgumentParser]] = [
     _add_list,
     _add_validate,
     _add_run,
+    _add_drive,
     _add_view,
     _add_figures,
     _add_export,

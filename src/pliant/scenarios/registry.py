@@ -30,9 +30,7 @@ _PAPER = (s1_three_spheres, s2_elbow, s3_push, s4_assembly)
 ROBOT_VARIANTS = ("fr3",)
 
 _MODULES: dict[str, ModuleType] = {m.NAME: m for m in _PAPER}
-_MODULES.update(
-    {f"{m.NAME}_{r}": m for m in _PAPER for r in ROBOT_VARIANTS if config_path(f"{m.NAME}_{r}").is_file()}
-)
+_MODULES.update({f"{m.NAME}_{r}": m for m in _PAPER for r in ROBOT_VARIANTS if config_path(f"{m.NAME}_{r}").is_file()})
 
 
 def names() -> list[str]:
