@@ -305,6 +305,20 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _cmd_campaign(args: argparse.Namespace) -> int:
+    """``--trials N``: the comparison campaign (pliant.campaign); otherwise the scenario over perception seeds."""
+    if args.trials is not None:
+        if args.seeds is not None or args.json:
+            raise ConfigError("campaign: expected either --trials (a comparison) or --seeds/--json, got both")
+        if not args.out:
+            raise ConfigError("campaign --trials: expected --out DIR for the results table and report")
+        from pliant.campaign.command import run_from_args
+
+        return run_from_args(args)
+    args.seeds = 5 if args.seeds is None else args.seeds
+    return _seed_sweep(args)
+
+
+def _seed_sweep(args: argparse.Namespace) -> int:
     """Run one scenario over several perception seeds and print its key numbers per seed."""
     import numpy as np
 
@@ -429,11 +443,24 @@ def _add_bench(sub: Subparsers) -> argparse.ArgumentParser:
 
 
 def _add_campaign(sub: Subparsers) -> argparse.ArgumentParser:
-    p = sub.add_parser("campaign", help="run a scenario over several perception seeds")
-    p.add_argument("scenario", help=SCENARIO_HELP)
-    p.add_argument("--seeds", type=_count(1), default=5, help="number of seeds 0..N-1 (>= 1)")
+    p = sub.add_parser(
+        "campaign", help="compare controllers on randomized trials (--trials), or sweep perception seeds (--seeds)"
+    )
+    p.add_argument("scenario", help=SCENARIO_HELP + " (--trials: the task every trial keeps)")
+    p.add_argument("--seeds", type=_count(1), help="sweep: number of perception seeds 0..N-1 (>= 1, default 5)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key")
-    p.add_argument("--json", help="write the per-seed numbers to this file")
+    p.add_argument("--json", help="sweep: write the per-seed numbers to this file")
+    p.add_argument("--trials", type=_count(1), help="comparison: number of randomized trials (>= 1)")
+    p.add_argument("--seed", type=_count(0), default=0, help="comparison: the campaign seed (default 0)")
+    p.add_argument("--controllers", help="comparison: comma-separated controllers (default compliant,stiff,proposed)")
+    p.add_argument("--workers", type=_count(1), help="comparison: local worker processes (default: the CPU count)")
+    p.add_argument("--scheduler", metavar="ADDRESS", help="comparison: a Dask scheduler (tcp://host:port)")
+    p.add_argument("--out", help="comparison: folder for results.parquet, report.md, figures/")
+    p.add_argument("--resume", action="store_true", help="comparison: skip the runs already in OUT/results.parquet")
+    p.add_argument("--keep-logs", action="store_true", help="comparison: keep every run's log under OUT/logs")
+    p.add_argument("--undetected-fraction", type=float, default=0.3, help="share of trials with an undetected body")
+    p.add_argument("--payload", type=float, default=0.0, help="largest random unmodelled payload [kg] (default 0)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_campaign)
     return p
 

@@ -36,6 +36,10 @@ class ModelError(PliantError, RuntimeError):
     """The robot model file is missing, inconsistent or cannot be loaded."""
 
 
+class RunTimeout(PliantError, TimeoutError):
+    """A simulation ran past its wall-clock deadline (a campaign's per-trial limit)."""
+
+
 class ScenarioError(PliantError, KeyError):
     """An unknown scenario name or an invalid scenario config."""
 

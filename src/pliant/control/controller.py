@@ -18,6 +18,7 @@ from pliant._types import FloatArray
 from pliant._validate import as_array
 from pliant.avoidance.params import AvoidanceParams
 from pliant.avoidance.signal import AvoidanceField, AvoidanceSignal
+from pliant.avoidance.steering import SteeringParams, steering_acceleration
 from pliant.body.flags import SafetyFlag
 from pliant.control._kernels import all_finite2, joint_limit_torque
 from pliant.control.impedance import ImpedanceLaw
@@ -169,6 +170,11 @@ class Controller:
         if avoidance is not None and avoidance.self_pairs is None and robot.description.self_pairs:
             avoidance = replace(avoidance, self_pairs=robot.description.self_pairs)  # the robot's own pairs
         use_avoid = avoidance is not None and self.params.use_avoidance
+        #: The flange-only baseline (Hoffmann et al. 2009) instead of the full-body field; None: the paper's.
+        self.steering: SteeringParams | None = None
+        if use_avoid and avoidance is not None and self.params.obstacle_coupling == "flange_steering":
+            self.steering = SteeringParams(influence=avoidance.default_influence)
+            use_avoid = False
         self.avoidance = AvoidanceField(avoidance, robot.velocity_limit) if use_avoid and avoidance else None
         #: Nullspace-first split of q_dot_obs (§5.6); None: the paper's eq. (6).
         self.split: ObstacleSplit | None = None
@@ -368,6 +374,9 @@ class Controller:
         else:
             goal, goal_p, dgoal_p = self.dmp.goal_p, None, None
         if not (pause or flags & _FAULT):
+            if self.steering is not None:
+                z = ref.dy * ref.time_scale  # τ ẏ: the scaled velocity the steering term turns
+                self.dmp.set_acceleration_coupling(steering_acceleration(ref.y, z, view.obstacles, self.steering))
             e_tau = self._time_scaling_error(kin, e_p)
             flags |= self._advance(t, kin.p, e_p, de_p, v_obs, goal, goal_p, dgoal_p, e_tau)
         # 9. Output.

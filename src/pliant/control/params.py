@@ -14,6 +14,7 @@ NULLSPACE_BASES = ("max", "unit")
 #: Rules of ``SafetyParams.obstacle_inflation``.
 OBSTACLE_INFLATIONS = ("uncertainty", "age")
 OBSTACLE_SPLITS = ("paper", "nullspace_first")
+OBSTACLE_COUPLINGS = ("full_body", "flange_steering")
 
 #: Nullspace damping of the paper (Table I) [Nms/rad]; the default is 10 (see ``ControllerParams``).
 PAPER_NULLSPACE_DAMPING = 1.0
@@ -61,6 +62,10 @@ class ControllerParams:
             to the DMP, the nullspace realises the rest) or ``"nullspace_first"`` (the nullspace delivers what it
             can of the barrier's metric rate within the avoidance's joint velocity bound [rad/s], the DMP only the
             remainder; docs/algorithm.md §5.6).
+        obstacle_coupling: ``"full_body"`` (the paper: every capsule, the barrier of eqs. 11-14, nullspace
+            avoidance) or ``"flange_steering"`` (a baseline: only the reference point avoids, by the classic DMP
+            steering term of Hoffmann et al. 2009 in the transformation system; no full-body avoidance, no
+            nullspace avoidance; :mod:`pliant.avoidance.steering`).
     """
 
     stiffness: FloatArray = field(default_factory=lambda: np.array([200.0, 200, 200, 100, 100, 100]))
@@ -78,6 +83,7 @@ class ControllerParams:
     orientation_hysteresis: float = 0.1
     discount_own_torques: bool = True
     obstacle_split: str = "paper"
+    obstacle_coupling: str = "full_body"
 
     def __post_init__(self) -> None:
         nonnegative = ("joint_limit_margin", "joint_limit_stiffness", "joint_limit_damping", "advance_tolerance")
@@ -93,6 +99,10 @@ class ControllerParams:
             raise ConfigError(f"mode: expected one of {IMPEDANCE_MODES}, got {self.mode!r}")
         if self.obstacle_split not in OBSTACLE_SPLITS:
             raise ConfigError(f"obstacle_split: expected one of {OBSTACLE_SPLITS}, got {self.obstacle_split!r}")
+        if self.obstacle_coupling not in OBSTACLE_COUPLINGS:
+            raise ConfigError(
+                f"obstacle_coupling: expected one of {OBSTACLE_COUPLINGS}, got {self.obstacle_coupling!r}"
+            )
         if self.nullspace_basis not in NULLSPACE_BASES:
             raise ConfigError(f"nullspace_basis: expected one of {NULLSPACE_BASES}, got {self.nullspace_basis!r}")
         if not np.isfinite(self.nullspace_damping) or self.nullspace_damping < 0.0:

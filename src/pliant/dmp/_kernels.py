@@ -27,7 +27,8 @@ E, Z, EQ, ZQ = 3, 6, 9, 12  # e = g − y, z (eq. 1), e_Q, z_Q
 G, DG, DDG = 15, 18, 21  # goal and its derivatives
 FP, FQ = 24, 27  # unscaled forcing at the current phase (cached)
 REF = 30  # y(3) dy(3) ddy(3) Q_d(4) w_d(3) dw_d(3)
-N_STATE = REF + 19
+ACC = REF + 19  # an external acceleration coupling p (3,) [m] added to τ ż (a classic DMP obstacle term)
+N_STATE = ACC + 3
 
 # ---- configuration vector ``cfg`` -------------------------------------------------------------------
 AZ, BZ, AX, CE, KV, TAU0, ASIG, CSIG, NORM, EXACTQ, KIND = range(11)
@@ -71,7 +72,7 @@ def _rates(st: np.ndarray, cfg: np.ndarray, e_p: np.ndarray, v_obs: np.ndarray) 
         for j in range(3):
             sf += cfg[SP + 3 * i + j] * st[FP + j]
             sq += cfg[SQ + 3 * i + j] * st[FQ + j]
-        out[i] = (az * (bz * st[E + i] - st[Z + i] - ce * e_p[i]) + sf) / tau
+        out[i] = (az * (bz * st[E + i] - st[Z + i] - ce * e_p[i]) + sf + st[ACC + i]) / tau
         out[3 + i] = -(st[Z + i] + kv * v_obs[i]) / tau
         out[6 + i] = (-az * (bz * st[EQ + i] + st[ZQ + i]) + sq) / tau
     vq = v_obs[3:6].copy()

@@ -270,6 +270,12 @@ class VirtualDMP:
         assert self._ref is not None  # set in __init__ by reset()
         return self._ref
 
+    def set_acceleration_coupling(self, p: FloatArray) -> None:
+        """An acceleration coupling ``p`` (3,) [m] added to the transformation system, ``τ ż = ... + p``, from the
+        next :meth:`step` on (until set again; :meth:`reset` clears it): the slot of a classic DMP obstacle term
+        (Hoffmann et al. 2009, :mod:`pliant.avoidance.steering`). The paper's own coupling is ``v_obs`` (eq. 1)."""
+        self._st[K.ACC : K.ACC + 3] = p
+
     @property
     def done(self) -> bool:
         """True once the phase is below ``done_phase`` and y, Q_d are within tolerance of the goal."""

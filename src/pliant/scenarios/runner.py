@@ -41,13 +41,16 @@ def _push(pushes: list[tuple[float, float, FloatArray]], t: float) -> FloatArray
     return force
 
 
-def run_config(config: ScenarioConfig, *, progress: bool = False) -> tuple[RunLog, ScenarioSetup]:
+def run_config(
+    config: ScenarioConfig, *, progress: bool = False, deadline: float | None = None
+) -> tuple[RunLog, ScenarioSetup]:
     """Build and run a validated scenario config; return the log and the setup (for videos and checks).
 
     Besides the config, the log's ``meta`` holds what the reports read (never defaults): ``robot_limits``
     (``q_lower``, ``q_upper`` [rad], ``dq_max`` [rad/s], ``tau_max`` [Nm], per joint, of the controller's
     robot), ``dmp_timing`` (``tau0``: nominal duration τ0 per movement [s]; ``c_sig`` [m], eq. 4;
-    ``control_dt`` [s]), and the obstacles' names, detection and contact regions.
+    ``control_dt`` [s]), and the obstacles' names, detection and contact regions. ``deadline``: a
+    ``time.perf_counter()`` value past which the run stops with :class:`~pliant.errors.RunTimeout`.
     """
     setup = build(config)
     cfg, scene, ctrl = setup.config, setup.scene, setup.controller
@@ -61,6 +64,7 @@ def run_config(config: ScenarioConfig, *, progress: bool = False) -> tuple[RunLo
         ground_truth=setup.ground_truth,
         progress=progress,
         desc=cfg.name,
+        deadline=deadline,
     )
     log.config = cfg.model_dump(mode="json")
     robot = ctrl.robot

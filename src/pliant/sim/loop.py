@@ -24,6 +24,7 @@ from tqdm import tqdm
 from pliant._types import FloatArray
 from pliant.control.controller import Controller, ControlOutput
 from pliant.control.state import RobotState
+from pliant.errors import RunTimeout
 from pliant.geometry.obstacles import Obstacles
 from pliant.sim.ground_truth import GroundTruth
 from pliant.sim.log import RunLog
@@ -64,6 +65,7 @@ def run_closed_loop(
     progress: bool = False,
     stop_when_done: bool = False,
     desc: str = "simulating",
+    deadline: float | None = None,
 ) -> RunLog:
     """Run ``duration`` seconds of simulated time and return the log.
 
@@ -81,6 +83,11 @@ def run_closed_loop(
         progress: Show a progress bar.
         stop_when_done: End when the controller's task is done.
         desc: Progress-bar label.
+        deadline: ``time.perf_counter()`` value after which the run stops with :class:`RunTimeout` (checked every
+            500 ticks); ``None``: no limit.
+
+    Raises:
+        RunTimeout: the deadline passed.
     """
     n_ticks = round(duration / plant.control_dt)
     # one column per capsule of this robot's cover (CHANNELS holds the iiwa14's 6)
@@ -102,8 +109,11 @@ def run_closed_loop(
         record_tick(log, k, out, state, push)
         if truth is not None and ground_truth is not None:
             store(log, k, ground_truth.measure(plant, truth))
-        if progress and (k + 1) % 500 == 0:
+        if (k + 1) % 500 == 0:
             bar.update(500)
+            if deadline is not None and time.perf_counter() > deadline:
+                bar.close()
+                raise RunTimeout(f"{desc}: expected to end within its wall-clock limit, stopped at t = {state.t:.2f} s")
         if stop_when_done and controller.done:
             break
     bar.update(log.length - bar.n)  # the remainder below 500 (a run stopped when done ends short of total)
