@@ -8,7 +8,12 @@ obstacle argument (``None``, the previous object, random spheres/capsules/planes
 negative radii, zero normals, coordinates up to 1e308, bad time stamps, or not an ``Obstacles`` at all) and
 a moving-goal callable that sometimes raises or returns garbage. Episodes end with ``Controller.reset`` at
 a sound state (an operator action) after a random number of ticks, alternating between a ``pd_gravity``
-controller with the moving goal and an ``ideal``-mode controller with the demonstrated goal.
+controller with the moving goal and an ``ideal``-mode controller with the demonstrated goal, and (two episodes in
+five) a controller built from fuzzed set-up inputs: random ``ControllerParams``, ``SafetyParams``,
+``AvoidanceParams``, ``DMPParams`` and ``dt`` (plausible, extreme or invalid values), DMP weights scaled by up to
+1e300 or holding NaN/inf, and fixed goals with bad entries. Building it must either raise a ``PliantError`` (the
+input is refused, counted in ``rejected_setups``) or give a controller whose ticks pass the checks below; any other
+exception is a violation.
 
 Checked on every tick (a violation stops the run and reports the seed and the tick):
 
@@ -24,6 +29,7 @@ The module is also imported by ``tests/reliability/test_fuzz_step.py`` (10^4 tic
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 from dataclasses import dataclass, field
@@ -34,10 +40,12 @@ import numpy as np
 
 from pliant.avoidance.params import AvoidanceParams
 from pliant.control.controller import Controller
-from pliant.control.params import ControllerParams
+from pliant.control.params import ControllerParams, SafetyParams
 from pliant.control.state import RobotState
+from pliant.dmp.params import DMPParams
 from pliant.dmp.synthetic import min_jerk_demo
 from pliant.dmp.virtual import VirtualDMP
+from pliant.errors import PliantError
 from pliant.geometry.obstacles import Obstacles
 from pliant.robot.description import Q_START
 from pliant.robot.model import RobotModel
@@ -63,7 +71,10 @@ class FuzzReport:
     rejected: int = 0
     resets: int = 0
     flags_seen: int = 0
-    max_rate_step: float = 0.0
+    setups: int = 0
+    rejected_setups: int = 0
+    max_rate_step: float = 0.0  # [Nm per tick], of the two default controllers
+    max_rate_ratio: float = 0.0  # largest step / the controller's own allowed step, over all controllers
     notes: list[str] = field(default_factory=list)
 
 
@@ -100,6 +111,68 @@ def _build(robot: RobotModel) -> tuple[list[Controller], _Goal]:
         robot, VirtualDMP.learn(demo), ControllerParams(mode="ideal"), avoidance=AvoidanceParams(), dt=DT
     )
     return [pd, ideal], goal
+
+
+def _pick(rng: np.random.Generator, good: Any, bad: tuple[Any, ...], p_bad: float = 0.25) -> Any:
+    """``good`` (a value or a zero-argument draw), or one of ``bad`` with probability ``p_bad``."""
+    if rng.random() < p_bad:
+        return bad[int(rng.integers(0, len(bad)))]
+    return good() if callable(good) else good
+
+
+def _random_setup(rng: np.random.Generator, robot: RobotModel, demo_dmp: VirtualDMP, goal: _Goal) -> Controller:
+    """A controller from fuzzed set-up inputs (params, DMP weights, goals, dt); raises what the constructors raise."""
+    u = rng.uniform
+    p_bad = (0.0, 0.03, 0.1)[int(rng.integers(0, 3))]  # all sound, or a few bad fields, or many
+
+    def pick(good: Any, bad: tuple[Any, ...], p: float | None = None) -> Any:
+        return _pick(rng, good, bad, p_bad if p is None else p)
+
+    gains = np.array([200.0, 200, 200, 100, 100, 100])
+    cp = ControllerParams(
+        stiffness=pick(lambda: gains * u(0.1, 5.0), (gains * 0, -gains, gains * math.nan, gains[:3], gains * 1e6)),
+        damping=pick(lambda: np.array([35.0, 35, 35, 20, 20, 20]) * u(0.2, 3.0), (np.zeros(6), -np.ones(6))),
+        mode=pick(lambda: ("pd_gravity", "ideal")[int(rng.integers(0, 2))], ("bogus", "")),
+        nullspace_damping=pick(lambda: u(0.0, 50.0), (-1.0, math.nan, math.inf, 1e12)),
+        singular_damping=pick(lambda: 10 ** u(-6, -1), (0.0, -1e-3, math.nan)),
+        joint_limit_margin=pick(lambda: u(0.0, 0.3), (-0.1, 5.0, math.nan)),
+        velocity_limit_onset=pick(lambda: u(0.0, 0.95), (1.0, -0.1, math.nan)),
+        use_nullspace=bool(rng.random() < 0.8),
+        use_avoidance=bool(rng.random() < 0.9),
+    )
+    sp = SafetyParams(
+        torque_limit_fraction=pick(lambda: u(0.05, 1.0), (0.0, -1.0, 1.5, math.nan)),
+        torque_rate_limit=pick(lambda: 10 ** u(1, 4), (0.0, -1.0, math.inf, math.nan)),
+        obstacle_speed_bound=pick(lambda: u(0.0, 5.0), (-1.0, math.nan, 1e9)),
+        stale_timeout=pick(lambda: u(0.01, 2.0), (0.0, -1.0, math.inf)),
+        max_missed_cycles=pick(lambda: int(rng.integers(1, 50)), (0, -3, 2.5)),
+        hold_damping=pick(lambda: u(0.0, 20.0), (-1.0, math.nan)),
+    )
+    ap = AvoidanceParams(
+        kappa=pick(lambda: u(0.5, 30.0), (0.0, -8.0, math.nan, 1e9)),
+        rho=pick(lambda: u(0.05, 1.0), (0.0, -0.38, math.inf)),
+        d_min=pick(lambda: 10 ** u(-6, -2), (0.0, -1e-3, math.nan)),
+        law=pick(lambda: ("B'", "A", "L")[int(rng.integers(0, 3))], ("B", "x")),
+        velocity_fraction=pick(lambda: u(0.0, 1.0), (-0.5, 2.0, math.nan)),
+        saturation=pick(lambda: ("hard", "soft")[int(rng.integers(0, 2))], ("none",)),
+    )
+    dp = DMPParams(
+        alpha_z=pick(lambda: u(5.0, 60.0), (0.0, -30.0, math.nan)),
+        c_sig=pick(lambda: u(0.01, 0.3), (0.0, -0.07, math.inf)),
+        a_sig=pick(lambda: u(10.0, 500.0), (0.0, -100.0, math.nan)),
+    )
+    dp = dataclasses.replace(dp, beta_z=dp.alpha_z / 4.0)  # critically damped as in Table I
+    wp, wq = demo_dmp.weights
+    scale = (1.0, 1.0, 10.0, 1e3, 1e6, 1e300)[int(rng.integers(0, 6))]
+    wp, wq = wp * scale, wq * scale
+    if rng.random() < 0.1:
+        (wp if rng.random() < 0.5 else wq)[int(rng.integers(0, len(wp))), int(rng.integers(0, 3))] = math.nan
+    y0, g, q0, qg = demo_dmp.demo_endpoints
+    dmp = VirtualDMP(wp, wq, dp, demo_dmp.tau0, y0, g, q0, qg)
+    fixed = pick(None, (g + np.array([0.05, 0.0, 0.0]), np.array([math.nan, 0, 0]), np.array([1e308, 0, 0]),
+                              np.zeros(2), goal), p=0.3)  # fmt: skip
+    dt = pick(DT, (0.0005, 0.003, 0.0, -0.001, 0.02, math.nan), p=0.15 if p_bad else 0.0)
+    return Controller(robot, dmp, cp, avoidance=ap, safety=sp, dt=dt, goals=[fixed])
 
 
 def _vec(rng: np.random.Generator, n: int, scale: float) -> np.ndarray:
@@ -218,6 +291,17 @@ def fuzz(ticks: int, seed: int, progress: bool = False, robot: RobotModel | None
     for k in range(ticks):
         if left <= 0:  # a new episode: an operator reset at a sound state, with its own rates of bad input
             ctrl = ctrls[int(rng.integers(0, len(ctrls)))]
+            if rng.random() < 0.4:  # a controller from fuzzed set-up inputs, or a refusal
+                report.setups += 1
+                try:
+                    ctrl = _random_setup(rng, robot, ctrls[1].dmp, goal)
+                    ctrl.reset(RobotState(t + DT, Q_START.copy(), np.zeros(7)))
+                except PliantError:
+                    report.rejected_setups += 1
+                    ctrl = ctrls[int(rng.integers(0, len(ctrls)))]
+                except Exception as exc:  # the property under test: bad set-up input is a PliantError
+                    report.violation = f"set-up raised {type(exc).__name__}: {exc} (seed={seed} tick={k})"
+                    break
             tau_max, max_step = ctrl.safety.tau_max, ctrl.safety.max_step
             p_bad, p_goal = (0.0, 0.001, 0.01, 0.2)[int(rng.integers(0, 4))], (0.0, 0.005)[int(rng.integers(0, 2))]
             goal.mode = "ok"
@@ -249,7 +333,9 @@ def fuzz(ticks: int, seed: int, progress: bool = False, robot: RobotModel | None
             break
         if prev is not None:
             step = float(np.abs(tau - prev).max())
-            report.max_rate_step = max(report.max_rate_step, step)
+            report.max_rate_ratio = max(report.max_rate_ratio, step / max_step)
+            if ctrl in ctrls:  # the default SafetyParams: 1 Nm per tick
+                report.max_rate_step = max(report.max_rate_step, step)
             if step > max_step + EPS:
                 report.violation = f"rate limit exceeded: {step} Nm > {max_step} Nm per tick ({where})"
                 break
@@ -277,7 +363,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"fuzzing Controller.step: {args.ticks} ticks, seed {seed}")
     rep = fuzz(args.ticks, seed, progress=True)
     print(
-        f"{rep.ticks} ticks, {rep.resets} episodes, {rep.faults} faulted ticks, {rep.holds} holds, "
+        f"{rep.ticks} ticks, {rep.resets} episodes ({rep.setups} fuzzed set-ups, {rep.rejected_setups} refused), "
+        f"{rep.faults} faulted ticks, {rep.holds} holds, "
         f"largest per-tick change {rep.max_rate_step:.6f} Nm, flags seen {rep.flags_seen:#x}"
     )
     if rep.violation:

@@ -1,4 +1,4 @@
-"""Command line: ``pliant info | list | validate | run | drive | view | figures | export | bench | campaign``.
+"""Command line: ``pliant info | list | validate | run | drive | view | figures | export | bench | campaign | collide``.
 
 A scenario is a shipped name (``pliant list``) or the path of a YAML scenario file (docs/scenarios.md):
 a name has no ``.yaml``/``.yml`` suffix and no path separator.
@@ -346,6 +346,32 @@ def _seed_sweep(args: argparse.Namespace) -> int:
     return EXIT_OK if all(r[4] for r in rows) else EXIT_FAILED
 
 
+def _cmd_collide(args: argparse.Namespace) -> int:
+    """The collision campaign (catalogue #19, #20): impacts and clamps per body region, two controllers."""
+    from pliant.reliability import collision
+    from pliant.scenarios.registry import check_out_dir
+
+    regions = args.regions or [r.value for r in collision.REGIONS]
+    speeds = args.speeds or list(collision.QUICK_SPEEDS if args.quick else collision.SPEEDS)
+    collision.check_inputs(regions, speeds)  # bad input fails before the first trial
+    out = check_out_dir(Path(args.out))
+    total = len(regions) * len(collision.SCHEMES) * (len(speeds) + 1)
+    try:
+        from tqdm import tqdm  # optional: a progress bar when installed
+    except ImportError:
+        bar = None
+    else:
+        bar = tqdm(total=total, unit="trial", disable=args.quiet)
+    results = collision.campaign(regions, speeds, progress=None if bar is None else bar.update)
+    if bar is not None:
+        bar.close()
+    paths = collision.write(results, out)
+    if not args.quiet:
+        print(collision.markdown(results))
+        print("wrote " + ", ".join(str(p) for p in paths))
+    return EXIT_OK
+
+
 # -- the parser: one registration function per subcommand -------------------------------------------
 class _Parser(argparse.ArgumentParser):
     """argparse with a one-line usage error (exit 2) instead of the usage block."""
@@ -465,6 +491,26 @@ def _add_campaign(sub: Subparsers) -> argparse.ArgumentParser:
     return p
 
 
+def _add_collide(sub: Subparsers) -> argparse.ArgumentParser:
+    def speed(text: str) -> float:  # a link speed [m/s]: a finite number > 0
+        try:
+            value = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a speed in m/s, got {text!r}") from None
+        if not 0.0 < value < float("inf"):
+            raise argparse.ArgumentTypeError(f"expected a speed > 0 m/s, got {text!r}")
+        return value
+
+    p = sub.add_parser("collide", help="collision campaign: impacts and clamps of ISO/TS 15066 body regions")
+    p.add_argument("--regions", nargs="+", metavar="REGION", help="body regions (default: all 12 of Table A.3)")
+    p.add_argument("--speeds", nargs="+", type=speed, metavar="M_PER_S", help="link speeds (default 0.1..1.0)")
+    p.add_argument("--out", default="runs/collide", help="folder for collisions.md, .csv, .json")
+    p.add_argument("--quick", action="store_true", help="speeds 0.25, 0.5, 0.75, 1.0 only")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    p.set_defaults(func=_cmd_collide)
+    return p
+
+
 #: The subcommands, in `pliant --help` order: add a registration function to add one.
 COMMANDS: list[Callable[[Subparsers], argparse.ArgumentParser]] = [
     _add_info,
@@ -477,6 +523,7 @@ COMMANDS: list[Callable[[Subparsers], argparse.ArgumentParser]] = [
     _add_export,
     _add_bench,
     _add_campaign,
+    _add_collide,
 ]
 
 

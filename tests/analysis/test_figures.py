@@ -102,7 +102,7 @@ def test_contact_force_draws_region_limits(saved):
     ax = fg.fig_contact_force(saved).axes[0]
     np.testing.assert_array_equal(ax.lines[0].get_ydata(), saved["contact_force"][:, 0])
     qs, tr = iso15066.limits("hand")
-    assert [ln.get_ydata()[0] for ln in ax.lines[1:]] == [qs, tr]
+    assert [ln.get_ydata()[0] for ln in ax.lines[1:3]] == [qs, tr]  # then the peak and steady markers
     assert "hand" in ax.get_title()
 
 

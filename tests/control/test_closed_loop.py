@@ -112,3 +112,16 @@ def test_nan_obstacle_rows_are_dropped_and_counted(make_loop):
     assert ctrl.estimator is not None and ctrl.estimator.frame_bad_rows == 2 and ctrl.estimator.n_tracks == 1
     assert np.all(log["dropped"] == 0)
     assert np.all(log["flags"].astype(int) & SafetyFlag.OBSTACLES_DROPPED)
+
+
+def test_a_paused_dmp_does_not_catch_up_the_paused_time_when_it_resumes():
+    """A perception blackout pauses the DMP (stale obstacles, §7.3); when data return, the first step advances the
+    phase by one period, not by the measured time since the last step (catalogue #23's step is for late cycles)."""
+    from pliant.scenarios import registry
+
+    log = registry.run("s1_three_spheres", ["duration=4.0", "perception.blackouts=[[1.0, 2.0]]"], figures=False).log
+    decay = -np.diff(np.log(log["phase"]))  # per tick: alpha_x dt / tau
+    paused = np.flatnonzero(decay == 0)
+    assert paused.size > 100  # it did pause (0.5 s after the blackout began)
+    first, second = decay[paused[-1] + 1], decay[paused[-1] + 2]
+    assert 0 < first <= 1.05 * second  # measured without the rule: 21x (the capped catch-up of 0.5 s)

@@ -276,15 +276,18 @@ def test_exact_orientation_obstacle_term() -> None:
             assert np.linalg.norm(added - vq[3:]) > 0.05 * np.linalg.norm(vq[3:])
 
 
-def test_closed_demo_and_degenerate_goal_warn_not_fail() -> None:
+def test_closed_demo_is_rejected_and_a_degenerate_goal_warns() -> None:
+    """Catalogue #9: a closed demonstration (g_d = y0_d) is a DemonstrationError for a scaling that needs its span;
+    with ``scaling="none"`` (S = I by definition) it is learned and reproduced. A new goal at the start warns."""
     t = np.linspace(0, 4.0, 2001)
     u = t / 4.0
     s = u**3 * (10 - 15 * u + 6 * u**2)
     pos = np.column_stack((0.5 + 0.1 * np.cos(2 * np.pi * s) - 0.1, 0.1 * np.sin(2 * np.pi * s), 0.4 + 0 * s))
     quat = np.tile([1.0, 0, 0, 0], (len(t), 1))
     demo = Demonstration(t, pos, quat)
-    with pytest.warns(UserWarning, match="S = I"):
-        dmp = VirtualDMP.learn(demo)
+    with pytest.raises(DemonstrationError, match=r"closed demonstration .*scaling='none'"):
+        VirtualDMP.learn(demo)
+    dmp = VirtualDMP.learn(demo, DMPParams(scaling="none"))
     r = dmp.rollout(2000, 2e-3)
     assert _rms(r["y"] - pos) < 1e-3
     assert np.array_equal(dmp.scaling_p, np.eye(3))

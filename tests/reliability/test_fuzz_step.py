@@ -1,5 +1,6 @@
-"""Fuzz test of ``Controller.step`` (issue 9 must-show): randomized adversarial ticks, 0 exceptions, 0 non-finite
-torques, 0 effort or rate-limit violations.
+"""Fuzz test of ``Controller.step`` (issue 9 must-show, issue 13 item 5): randomized adversarial ticks over every
+public input (state, obstacles, goals, DMP weights, configs), 0 exceptions, 0 non-finite torques, 0 effort or
+rate-limit violations; bad set-up input is refused with a ``PliantError``.
 
 The engine is ``scripts/fuzz_step.py`` (its docstring lists the inputs). The rate checked is the one the safety
 layer enforces: ``|tau_k - tau_prev,k| <= SafetyParams.torque_rate_limit * dt`` per joint (1000 Nm/s, 1 Nm per
@@ -53,8 +54,11 @@ def test_no_exception_no_nonfinite_torque_no_limit_violation(engine, robot, tick
     assert report.violation == "", f"fuzz seed {seed} (replay: PLIANT_FUZZ_SEED={seed}): {report.violation}"
     assert report.ticks == ticks, f"fuzz seed {seed}: stopped after {report.ticks} ticks"
     assert report.max_rate_step <= 1.0 + 1e-9, f"fuzz seed {seed}"
+    assert report.max_rate_ratio <= 1.0 + 1e-9, f"fuzz seed {seed}"
     # The run exercised the paths it claims to (else it could pass by never reaching them).
     if ticks >= 10_000:
         for flag in (SafetyFlag.FAULT, SafetyFlag.OBSTACLES_DROPPED, SafetyFlag.RATE_LIMITED, SafetyFlag.DMP_PAUSED):
             assert report.flags_seen & flag, f"fuzz seed {seed}: never saw {flag!r}"
         assert report.rejected > 0 and report.resets > 5 and 0 < report.holds < ticks // 2, f"fuzz seed {seed}"
+        # fuzzed set-ups (params, DMP weights, goals, dt): some refused with a PliantError, some run
+        assert 0 < report.rejected_setups < report.setups, f"fuzz seed {seed}: {report.setups} set-ups"

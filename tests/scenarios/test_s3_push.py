@@ -42,3 +42,28 @@ def test_s3_task_resumes_and_reaches_the_goal(s3):
     assert r["perceived_clearance_m"] >= 0.03  # the static sphere and the workbench
     assert min(r["min_joint_limit_margin_rad"]) >= 0.0
     assert all(r["passed"].values()), r["passed"]
+
+
+#: MuJoCo solver settings of the body's contact the hand's force must not depend on (issue 13 item 1): solref time
+#: constants from 2 dt to 2.5x MuJoCo's default, and a hard and a soft solimp.
+SOLVER_RANGE = (
+    "plant.contact_solref=[0.002, 1.0]",
+    "plant.contact_solref=[0.05, 1.0]",
+    "plant.contact_solimp=[0.99, 0.999, 0.0005, 0.5, 2]",
+    "plant.contact_solimp=[0.5, 0.9, 0.01, 0.5, 2]",
+)
+
+
+def _hand_peak(*overrides: str) -> float:
+    """S3's hand peak [N] over the first push (the run cut at 7.7 s, past the 7.23 s impact)."""
+    r = registry.run("s3_push", ["duration=7.7", *overrides], figures=False)
+    return float(r.report["contact"]["hand"]["peak_N"])
+
+
+def test_s3_hand_peak_does_not_depend_on_the_contact_solver():
+    """The peak changes by < 10 % over SOLVER_RANGE: the hand's ISO/TS 15066 spring sets it, not MuJoCo's solver
+    (with MuJoCo's own contact, body_contact=mujoco, the same range gives 65-136 N)."""
+    base = _hand_peak()
+    assert 50.0 < base < 280.0  # a real impact, within the hand's transient limit
+    for setting in SOLVER_RANGE:
+        assert _hand_peak(setting) == pytest.approx(base, rel=0.1), setting

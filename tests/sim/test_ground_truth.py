@@ -11,6 +11,7 @@ from pliant.geometry.obstacles import Obstacles
 from pliant.robot.description import Q_START
 from pliant.robot.model import RobotModel
 from pliant.sim.cell import SphereBody, build_cell
+from pliant.sim.scene import PlantOptions
 
 HAND = BodyRegion.parse("hand")
 
@@ -56,19 +57,20 @@ def test_true_clearance_matches_an_independent_capsule_model(robot):
 
 
 def test_a_pressing_body_is_measured_where_it_is_and_its_contact_force_balances_its_spring(robot):
-    """A hand (75 N/mm) pressed 5 mm into the side of capsule C3: normal force = spring force at equilibrium."""
+    """A hand (75 N/mm) pressed 10 mm into the side of capsule C3: normal force = hold spring force at equilibrium."""
     cell = build_cell([SphereBody("hand", 0.05, region=HAND)])
     plant = cell.make_plant(0.001, Q_START)
     caps = robot.update(Q_START, np.zeros(7)).capsules
     mid = 0.5 * (caps.A[2] + caps.B[2])
-    anchor = mid + np.array([0.0, caps.radius[2] + 0.05 - 0.005, 0.0])  # 5 mm closer than touching
+    anchor = mid + np.array([0.0, caps.radius[2] + 0.05 - 0.01, 0.0])  # 10 mm closer than touching
     wrong = np.array([[9.0, 9.0, 9.0]])  # the truth row of a physical body is its anchor's target only
     cell.ground_truth.place(plant, anchor[None, :])
     _hold(plant, Q_START, 400)
     out = cell.ground_truth.measure(plant, Obstacles().with_spheres(wrong, [0.05]))
     body = plant.data.xpos[cell.physical[0].body_id]
     np.testing.assert_array_equal(out["obstacle_centers"][0], body)
-    spring = stiffness(HAND) * abs(body[1] - anchor[1])  # horizontal spring force on the hand [N]
+    hold = PlantOptions().body_hold_ratio * stiffness(HAND)  # the spring from the anchor to the hand [N/m]
+    spring = hold * abs(body[1] - anchor[1])  # horizontal spring force on the hand [N]
     assert spring > 50.0  # it does press
     assert out["contact_force"][0] == pytest.approx(spring, rel=0.05)
     assert out["true_clearance"].min() < 0.0 < out["true_clearance"].max()  # penetrates C3 only

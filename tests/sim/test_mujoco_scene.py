@@ -99,7 +99,14 @@ def test_obstacle_bodies(robot):
     m = b.compile()
     assert m.nmocap == 3 and m.nq == 7 + 3
     hand = m.geom("hand_geom").id
-    assert (m.geom_contype[hand], m.geom_conaffinity[hand]) == (2, 1)
+    assert (m.geom_contype[hand], m.geom_conaffinity[hand]) == (0, 0)  # the tissue contact, not MuJoCo's
+    assert m.body_gravcomp[m.body("hand").id] == 1.0
+    soft = SceneBuilder(PlantOptions(body_contact="mujoco", contact_solref=(0.005, 1.0)))
+    soft.add_compliant_sphere("hand", 0.05, mass=0.6, stiffness=75_000.0)
+    ms = soft.compile()
+    g = ms.geom("hand_geom").id
+    assert (ms.geom_contype[g], ms.geom_conaffinity[g]) == (2, 1)
+    np.testing.assert_allclose(ms.geom_solref[g], [0.005, 1.0])
     with pytest.raises(ConfigError, match="used twice"):
         b.add_virtual_sphere("s1", 0.1)
     with pytest.raises(ConfigError, match="radius"):
@@ -113,6 +120,14 @@ def test_obstacle_bodies(robot):
         ({"armature": -1}, "armature"),
         ({"payload_mass": np.nan}, "payload_mass"),
         ({"integrator": "Verlet"}, "integrator"),
+        ({"body_contact": "rigid"}, "body_contact"),
+        ({"tissue_damping_ratio": -0.1}, "tissue_damping_ratio"),
+        ({"contact_solref": (0.0, 1.0)}, "contact_solref"),
+        ({"contact_solimp": (0.9, 0.95, 0.001, 0.5)}, "contact_solimp"),
+        ({"contact_solimp": (1.2, 0.95, 0.001, 0.5, 2.0)}, "contact_solimp"),
+        ({"body_hold_ratio": 0.0}, "body_hold_ratio"),
+        ({"body_hold_ratio": 2.0}, "body_hold_ratio"),
+        ({"tissue_friction": -1.0}, "tissue_friction"),
     ],
 )
 def test_bad_plant_options_raise(kwargs, match):

@@ -20,6 +20,7 @@ from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 from pliant._types import FloatArray
+from pliant.analysis.contact import TRANSIENT_WINDOW, contact_forces, force_episodes
 from pliant.analysis.log_access import c_sig, channel, find_config, scenario_name, static, tau0
 from pliant.body import iso15066
 from pliant.errors import ConfigError
@@ -227,7 +228,9 @@ def fig_clearance(log: RunLog) -> Figure | None:
 
 
 def fig_contact_force(log: RunLog) -> Figure | None:
-    """Normal contact force [N] per body with its ISO/TS 15066 quasi-static and transient limits."""
+    """Normal contact force [N] per body with its ISO/TS 15066 quasi-static and transient limits, its contact
+    episodes (shaded; darker: the quasi-static part the steady force is the median of), the peak and the steady
+    force (:mod:`pliant.analysis.contact`)."""
     f = channel(log, "contact_force")
     if f is None:
         return None
@@ -235,8 +238,10 @@ def fig_contact_force(log: RunLog) -> Figure | None:
     bodies = list(log.meta.get("contact_bodies") or [f"body {i}" for i in range(f.shape[1])])
     regions = list(log.meta.get("contact_regions") or [None] * f.shape[1])
     fig, axes = _new(log, "contact force vs ISO/TS 15066", rows=f.shape[1], height=2.6)
+    t = log["t"]
+    summary = contact_forces(log) if len(regions) == f.shape[1] and None not in regions else None
     for b, ax in enumerate(axes):
-        ax.plot(log["t"], f[:, b], label="|F_n|")
+        ax.plot(t, f[:, b], label="|F_n|")
         title = str(bodies[b])
         if b < len(regions) and regions[b] is not None:
             qs, tr = iso15066.limits(regions[b])
@@ -244,6 +249,16 @@ def fig_contact_force(log: RunLog) -> Figure | None:
             if tr is not None:
                 ax.axhline(tr, color="C3", ls=":", label=f"transient {tr:g} N")
             title += f" ({iso15066.BodyRegion.parse(regions[b]).value})"
+        for i, (s, e) in enumerate(force_episodes(np.nan_to_num(f[:, b]), t)):  # episodes (analysis.contact)
+            t0, t1 = float(t[s]), float(t[e - 1])
+            ax.axvspan(t0, t1, color="0.9", zorder=0, label="contact episode" if i == 0 else None)
+            if t1 > t0 + TRANSIENT_WINDOW:
+                ax.axvspan(t0 + TRANSIENT_WINDOW, t1, color="0.78", zorder=0, label="quasi-static" if i == 0 else None)
+        if summary is not None:
+            c = summary[b]
+            ax.plot([c.t_peak], [c.peak], "v", color="C3", label=f"peak {c.peak:.0f} N")
+            if c.steady is not None:
+                ax.axhline(c.steady, color="C2", lw=0.9, label=f"steady {c.steady:.0f} N")
         ax.set_title(title, fontsize="medium")
         ax.set_ylabel("force [N]")
         ax.legend(loc="best", fontsize="small")

@@ -274,3 +274,17 @@ def all_finite2(a, b):
         if not np.isfinite(b[k]):
             return False
     return True
+
+
+@njit(cache=True)
+def joint_velocity_barrier(dq, onset, M, rate, tau):
+    """Joint-velocity barrier (catalogue #11): past ``onset`` [rad/s] per joint a damping torque
+    ``-rate M_kk (|dq_k| - onset_k) sign(dq_k)`` [Nm] brakes the joint with time constant 1/rate. Returns #active."""
+    active = 0
+    for k in range(dq.shape[0]):
+        tau[k] = 0.0
+        excess = abs(dq[k]) - onset[k]
+        if excess > 0.0:
+            tau[k] = -rate * M[k, k] * excess * (1.0 if dq[k] > 0.0 else -1.0)
+            active += 1
+    return active

@@ -20,7 +20,7 @@ from pliant.avoidance.params import AvoidanceParams
 from pliant.avoidance.signal import AvoidanceField, AvoidanceSignal
 from pliant.avoidance.steering import SteeringParams, steering_acceleration
 from pliant.body.flags import SafetyFlag
-from pliant.control._kernels import all_finite2, joint_limit_torque
+from pliant.control._kernels import all_finite2, joint_limit_torque, joint_velocity_barrier
 from pliant.control.impedance import ImpedanceLaw
 from pliant.control.nullspace import NullspaceDamping
 from pliant.control.params import ControllerParams, SafetyParams
@@ -202,7 +202,11 @@ class Controller:
         self.obstacles_rejected = 0
         self.last_rejection = ""
         self._started = False
+        self._t_dmp: float | None = None  # time of the DMP's last step [s] (catalogue #23)
         self._jl_margin = self.params.joint_limit_margin
+        onset = self.params.velocity_limit_onset
+        self._dq_onset = onset * np.asarray(robot.velocity_limit, dtype=float) if onset > 0.0 else None
+        self._tau_v = np.zeros(robot.dof)
         self._tau_jl = np.zeros(robot.dof)
         self._g_hold: FloatArray | None = None
 
@@ -249,6 +253,7 @@ class Controller:
             self.estimator.reset()
         self.obstacles_rejected = 0
         self.last_rejection = ""
+        self._t_dmp = float(state.t)
         self._started = True
 
     def movement_goal(self, index: int, t: float) -> tuple[FloatArray | None, FloatArray | None]:
@@ -343,7 +348,7 @@ class Controller:
         dq_null = dq_obs  # what the nullspace torque tracks: all of q_dot_obs (eq. 7), or the split's (§5.6)
         if self.split is not None and signal is not None:
             dq_null, v_obs = self.split.apply(kin.J, signal.dm_dq, dq_obs, v_obs)
-        # 6. Impedance (eq. 5, §4) + nullspace (eqs. 7-10, §5) + soft joint limits (§5.5).
+        # 6. Impedance (eq. 5, §4) + nullspace (eqs. 7-10, §5) + soft joint limits (§5.5) + velocity barrier (§7.8).
         try:
             imp = self.impedance.torque(kin, ref.y, ref.dy, ref.ddy, ref.Q_d, ref.w_d, ref.dw_d)
         except np.linalg.LinAlgError as exc:  # ideal mode: a singular mass or task-inertia solve
@@ -363,6 +368,10 @@ class Controller:
             )  # fmt: skip
             if n_active:
                 tau_null = tau_null + self._tau_jl
+        if self._dq_onset is not None and joint_velocity_barrier(
+            kin.dq, self._dq_onset, kin.M, self.params.velocity_limit_rate, self._tau_v
+        ):  # catalogue #11: brake a joint past the onset (§7.8); its e_p slows the DMP through eq. 4
+            tau_null = tau_null + self._tau_v
         # 7. Safety shaping (§7.2): finite check, saturation, rate limit.
         shaped = self.safety.limit(kin.g + imp.tau + tau_null)
         flags |= shaped.flags
@@ -379,6 +388,8 @@ class Controller:
                 self.dmp.set_acceleration_coupling(steering_acceleration(ref.y, z, view.obstacles, self.steering))
             e_tau = self._time_scaling_error(kin, e_p)
             flags |= self._advance(t, kin.p, e_p, de_p, v_obs, goal, goal_p, dgoal_p, e_tau)
+        else:  # a paused DMP does not catch up the paused time when it resumes (_dmp_dt)
+            self._t_dmp = t
         # 9. Output.
         return ControlOutput(
             t, shaped.tau, _frozen(kin.g.view()), imp.tau, tau_null, e_p, imp.e_o, kin.p, kin.Q, ref, signal, flags,
@@ -451,7 +462,7 @@ class Controller:
         ``e_tau`` (default ``e_p``) sets the time scaling τ (eq. 4; docs/algorithm.md §3.9).
         """
         try:
-            self.dmp.step(self.dt, e_p, de_p, v_obs, goal_p=goal_p, dgoal_p=dgoal_p, e_tau=e_tau)
+            self.dmp.step(self._dmp_dt(t), e_p, de_p, v_obs, goal_p=goal_p, dgoal_p=dgoal_p, e_tau=e_tau)
         except PliantError as exc:  # never let bad data escape the control step: hold instead
             return self.safety.latch(f"DMP step rejected its input at t={t}: {exc}")
         try:
@@ -459,6 +470,21 @@ class Controller:
         except Exception as exc:  # the next movement's goal callable, or a bad goal for its reset
             return _GOAL_NONFINITE | self.safety.latch(f"starting movement {self.index + 1} failed at t={t}: {exc!r}")
         return 0
+
+    def _dmp_dt(self, t: float) -> float:
+        """The DMP's integration step [s]: the measured time since its last step (catalogue #23).
+
+        A late or early cycle (jitter) or one after lost packets moves the reference by the time that passed, so the
+        path keeps its timing; the nominal period when the cycle was on time (to 1 ns: nominal runs stay
+        bit-identical), at most ``max_missed_cycles + 1`` periods (more latches a fault first).
+        """
+        last, self._t_dmp = self._t_dmp, t
+        if last is None:
+            return self.dt
+        elapsed = t - last
+        if abs(elapsed - self.dt) <= 1e-9 or not elapsed > 0.0:  # on time; <= 0 never passes the state check
+            return self.dt
+        return min(elapsed, (self.safety.params.max_missed_cycles + 1) * self.dt)
 
     def _time_scaling_error(self, kin: Kinematics, e_p: FloatArray) -> FloatArray:
         """``e_p`` less the part the soft joint-limit torque explains (docs/algorithm.md §3.9); ``e_p`` when none.

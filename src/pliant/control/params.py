@@ -49,6 +49,12 @@ class ControllerParams:
             (the paper has none; S1 drove joint 4 into its -120 deg stop without them, docs/decisions.md).
         joint_limit_stiffness: Spring of the soft joint limits [Nm/rad].
         joint_limit_damping: Damping of the soft joint limits on motion towards the limit [Nms/rad].
+        velocity_limit_onset: Fraction of each joint's velocity limit past which the joint-velocity barrier brakes
+            it (catalogue #11 asks |q_dot| <= 0.9 x the limit; docs/algorithm.md §7.8) [-], in [0, 1); 0 turns it
+            off (the paper has none).
+        velocity_limit_rate: Rate of the joint-velocity barrier [1/s]: past the onset a damping torque
+            -rate M_kk (|q_dot_k| - onset q_dot_max,k) sign(q_dot_k), M_kk the joint's own inertia, so every joint is
+            braked with the same time constant 1/rate.
         advance_tolerance: A movement of a task sequence ends when its phase has decayed and the *flange* is
             this close to the movement's (possibly moving) goal [m]. The DMP's own ``done`` looks at y, which
             the e_p coupling deliberately moves ahead of a moving goal to cancel the robot's lag.
@@ -79,6 +85,8 @@ class ControllerParams:
     joint_limit_margin: float = 0.15
     joint_limit_stiffness: float = 200.0
     joint_limit_damping: float = 10.0
+    velocity_limit_onset: float = 0.8
+    velocity_limit_rate: float = 100.0
     advance_tolerance: float = 0.002
     orientation_hysteresis: float = 0.1
     discount_own_torques: bool = True
@@ -86,11 +94,16 @@ class ControllerParams:
     obstacle_coupling: str = "full_body"
 
     def __post_init__(self) -> None:
-        nonnegative = ("joint_limit_margin", "joint_limit_stiffness", "joint_limit_damping", "advance_tolerance")
+        nonnegative = (
+            "joint_limit_margin", "joint_limit_stiffness", "joint_limit_damping", "advance_tolerance",
+            "velocity_limit_rate",
+        )  # fmt: skip
         for name in (*nonnegative, "orientation_hysteresis"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value >= 0.0):
                 raise ConfigError(f"{name}: expected a finite value >= 0, got {value}")
+        if not (np.isfinite(self.velocity_limit_onset) and 0.0 <= self.velocity_limit_onset < 1.0):
+            raise ConfigError(f"velocity_limit_onset: expected a fraction 0 <= f < 1, got {self.velocity_limit_onset}")
         if self.orientation_hysteresis >= np.pi / 2:
             raise ConfigError(f"orientation_hysteresis: expected < pi/2 rad, got {self.orientation_hysteresis}")
         object.__setattr__(self, "stiffness", _vec6(self.stiffness, "stiffness"))

@@ -39,6 +39,8 @@ from pliant.errors import ConfigError, DemonstrationError, NonFiniteError, Shape
 from pliant.geometry.quaternion import quat_error, quat_normalize
 
 _ZERO3 = np.zeros(3)
+#: A demonstration whose start and goal are closer than this [m] is closed: no spatial scaling is defined (#9).
+CLOSED_DEMO_SPAN = 1e-6
 _ZERO6 = np.zeros(6)
 
 
@@ -68,6 +70,15 @@ class VirtualDMP:
         self._tau0 = float(tau0)
         self._y0_d = as_array(y0_d, (3,), "y0_d").copy()
         self._g_d = as_array(g_d, (3,), "g_d").copy()
+        span = float(np.linalg.norm(self._g_d - self._y0_d))
+        if params.scaling != "none" and span < CLOSED_DEMO_SPAN:
+            # Catalogue #9: S(g - y0) of eq. 1 divides by the demonstrated span; a closed demonstration has none.
+            raise DemonstrationError(
+                f"demonstration: expected a start and goal at least {CLOSED_DEMO_SPAN:g} m apart for the "
+                f"'{params.scaling}' spatial scaling (eq. 1 scales by g - y0 over g_d - y0_d), got a closed "
+                f"demonstration with |g_d - y0_d| = {span:.3g} m at y0_d = {self._y0_d.tolist()}; split it into "
+                "movements with distinct end points, or use DMPParams(scaling='none')"
+            )
         self._q0_d = quat_normalize(as_array(q0_d, (4,), "q0_d"), tol=1e-6)
         self._qg_d = quat_normalize(as_array(qg_d, (4,), "qg_d"), tol=1e-6)
         self._eq0_d = quat_error(self._qg_d, self._q0_d)
@@ -104,7 +115,8 @@ class VirtualDMP:
             tau0: Nominal execution time scaling τ0 [s]; the demo duration by default.
 
         Raises:
-            DemonstrationError: if the orientation error to the final orientation reaches π.
+            DemonstrationError: if the orientation error to the final orientation reaches π, or the demonstration
+                is closed (start and goal within :data:`CLOSED_DEMO_SPAN`) and ``params.scaling`` is not ``none``.
         """
         p = DMPParams() if params is None else params
         if not isinstance(demo, Demonstration):

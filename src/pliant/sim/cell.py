@@ -24,6 +24,7 @@ from pliant.sim.furniture import Furniture, add_furniture
 from pliant.sim.ground_truth import GroundTruth, PhysicalBody
 from pliant.sim.plant import MuJoCoPlant
 from pliant.sim.scene import PlantOptions, SceneBuilder
+from pliant.sim.tissue import TissueBody, TissueContact
 
 #: The compiled MuJoCo model, for annotations in layers that do not import MuJoCo.
 SimModel: TypeAlias = mujoco.MjModel
@@ -41,14 +42,20 @@ class SphereBody:
         name: Obstacle name ("/" allowed: the MuJoCo body name replaces it by "_").
         radius: Radius [m].
         region: ``None`` for a virtual sphere (mocap, no contact); an ISO/TS 15066 body region for a physical one
-            (its effective mass [kg] on a 3-D spring of its stiffness [N/m], hung from a mocap anchor).
+            (its effective mass [kg] held at a mocap anchor, touching the robot through the region's stiffness
+            [N/m]: :mod:`pliant.sim.tissue`).
         detected: Whether perception sees it (the colour of a virtual sphere only).
+        hold_stiffness: A physical sphere's spring to its anchor [N/m] (None: ``PlantOptions.body_hold_ratio`` times
+            the region's stiffness).
+        clamped: A physical sphere fixed to its anchor (pinned against a rigid surface).
     """
 
     name: str
     radius: float
     region: BodyRegion | None = None
     detected: bool = True
+    hold_stiffness: float | None = None
+    clamped: bool = False
 
 
 @dataclass(frozen=True, slots=True)
@@ -99,6 +106,7 @@ class SimCell:
         mocap_names: Per sphere slot, the mocap body that carries it (a capsule's or box's is named as it is).
         physical: The physical bodies.
         joint_names: The robot's joints in chain order.
+        tissue: The tissue contact of the physical bodies (``PlantOptions.body_contact == "tissue"``), or None.
     """
 
     model: SimModel
@@ -106,6 +114,7 @@ class SimCell:
     mocap_names: tuple[str, ...]
     physical: tuple[PhysicalBody, ...]
     joint_names: tuple[str, ...]
+    tissue: TissueContact | None = None
 
     def make_plant(self, control_dt: float, q0: ArrayLike | None = None) -> MuJoCoPlant:
         """A plant stepping this model every ``control_dt`` [s], reset at ``q0`` [rad] when given.
@@ -114,6 +123,9 @@ class SimCell:
             ConfigError: ``control_dt`` is not an integer multiple of the physics step.
         """
         plant = MuJoCoPlant(self.model, control_dt, self.joint_names)
+        if self.tissue is not None:
+            self.tissue.reset()
+            plant.tissue = self.tissue
         if q0 is not None:
             plant.reset(q0)
         return plant
@@ -151,12 +163,21 @@ def build_cell(
     builder = SceneBuilder(options, robot)
     mocap: list[str] = []
     pending: list[tuple[int, str, BodyRegion]] = []
+    zeta = builder.options.tissue_damping_ratio
     for slot, sphere in enumerate(spheres):
         body = sphere.name.replace("/", "_")
         if sphere.region is not None:
             region = sphere.region
             rgba = SEEN_RGBA if sphere.detected else UNSEEN_RGBA
-            builder.add_compliant_sphere(body, sphere.radius, effective_mass(region), stiffness(region), rgba=rgba)
+            builder.add_compliant_sphere(
+                body,
+                sphere.radius,
+                effective_mass(region),
+                stiffness(region),
+                rgba=rgba,
+                hold_stiffness=sphere.hold_stiffness,
+                clamped=sphere.clamped,
+            )
             mocap.append(body + "_anchor")
             pending.append((slot, body, region))
         else:
@@ -191,4 +212,16 @@ def build_cell(
         obstacle_boxes=[b.name for b in solids],
         columns=columns,
     )
-    return SimCell(model, truth, tuple(mocap), physical, builder.description.joint_names)
+    tissue = None
+    if physical and builder.options.body_contact == "tissue":
+        bodies = [
+            TissueBody(
+                pb.body_id,
+                pb.geom_id,
+                stiffness(pb.region),
+                2.0 * zeta * float(np.sqrt(stiffness(pb.region) * effective_mass(pb.region))),
+            )
+            for pb in physical
+        ]
+        tissue = TissueContact(model, [model.geom(n).id for n in caps], bodies, builder.options.tissue_friction)
+    return SimCell(model, truth, tuple(mocap), physical, builder.description.joint_names, tissue)

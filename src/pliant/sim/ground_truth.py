@@ -199,6 +199,8 @@ class GroundTruth:
             out["table_clearance"] = float((np.minimum(A[:, 2], B[:, 2]) - self._radius).min())
         out["elbow"] = d.xpos[self._elbow].copy()
         out["contact_force"], out["table_contact_force"] = self._contact_forces(d)
+        if plant.tissue is not None:  # the bodies' tissue springs (pliant.sim.tissue), in physical order
+            out["contact_force"] = out["contact_force"] + plant.tissue.forces
         out["sim_qpos"], out["mocap_pos"], out["mocap_quat"] = d.qpos.copy(), d.mocap_pos.copy(), d.mocap_quat.copy()
         return out
 

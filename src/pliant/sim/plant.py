@@ -10,6 +10,7 @@ from pliant._types import FloatArray
 from pliant.control.state import RobotState
 from pliant.errors import ConfigError
 from pliant.sim.scene import FLANGE_SITE
+from pliant.sim.tissue import TissueContact
 
 
 class MuJoCoPlant:
@@ -43,6 +44,9 @@ class MuJoCoPlant:
         self._force = np.zeros(3)
         self._pushing = False
         self._jac = np.zeros((3, model.nv))
+        #: The tissue contact of the scene's body regions (:mod:`pliant.sim.tissue`), set by ``SimCell.make_plant``:
+        #: its forces are recomputed before every physics step.
+        self.tissue: TissueContact | None = None
         self._mocap = {
             model.body(i).name: int(model.body_mocapid[i]) for i in range(model.nbody) if model.body_mocapid[i] >= 0
         }
@@ -50,6 +54,8 @@ class MuJoCoPlant:
     def reset(self, q: ArrayLike, dq: ArrayLike | None = None) -> None:
         """Put the robot at ``q`` [rad] with velocity ``dq`` [rad/s] at t = 0."""
         mujoco.mj_resetData(self.model, self.data)
+        if self.tissue is not None:
+            self.tissue.reset()
         self.data.qpos[self.qadr] = np.asarray(q, dtype=float)
         if dq is not None:
             self.data.qvel[self.vadr] = np.asarray(dq, dtype=float)
@@ -70,7 +76,13 @@ class MuJoCoPlant:
         if self._pushing:
             mujoco.mj_jacSite(self.model, d, self._jac, None, self._flange_site)
             d.qfrc_applied[:] = self._jac.T @ self._force
-        mujoco.mj_step(self.model, d, nstep=self.substeps)
+        if self.tissue is None:
+            mujoco.mj_step(self.model, d, nstep=self.substeps)
+            return
+        for _ in range(self.substeps):  # step1: positions and velocities; the tissue force; step2: integrate
+            mujoco.mj_step1(self.model, d)
+            self.tissue.apply(d)
+            mujoco.mj_step2(self.model, d)
 
     def push_flange(self, force: ArrayLike) -> None:
         """An external force [N] (world frame) at the flange point, held until changed (zeros: release)."""
@@ -105,6 +117,20 @@ class MuJoCoPlant:
         full = np.zeros((self.model.nv, self.model.nv))
         mujoco.mj_fullM(self.model, self.data, full)
         return full[np.ix_(self.vadr, self.vadr)]
+
+    def point_motion(self, point: ArrayLike, direction: ArrayLike, body: int) -> tuple[float, float]:
+        """(speed [m/s], effective mass [kg]) of the robot's material point ``point`` [m] of MuJoCo body ``body``
+        along the unit ``direction``: u^T J q̇ and m_R = 1 / (u^T J M^-1 J^T u) (Khatib's operational-space mass;
+        J the point's translational Jacobian, M the joint-space inertia with armature), at the current state."""
+        m, d = self.model, self.data
+        u = np.asarray(direction, dtype=float)
+        jac = np.zeros((3, m.nv))
+        mujoco.mj_jac(m, d, jac, None, np.asarray(point, dtype=float), int(body))
+        ju = (u @ jac)[None, :]
+        minv_ju = np.zeros((1, m.nv))
+        mujoco.mj_solveM(m, d, minv_ju, ju)  # the body's own dofs are zero columns of J: robot only
+        speed = float(ju[0, self.vadr] @ d.qvel[self.vadr])
+        return speed, float(1.0 / (ju[0] @ minv_ju[0]))
 
     def warnings(self) -> dict[str, int]:
         """MuJoCo's warning counters that are non-zero (bad qpos/qvel/qacc, contact overflow, ...)."""

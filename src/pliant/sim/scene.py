@@ -5,15 +5,15 @@ the workbench plane at z = 0, joint damping, friction and rotor armature (the sa
 controller's Pinocchio model), the flange site, capsule geoms that draw the capsule cover and make
 contact with physical obstacles, an optional unmodelled payload, and obstacle bodies.
 
-Contact filtering: robot geoms have contype 1 / conaffinity 2, physical obstacles and the floor
-contype 2 / conaffinity 1, so the robot touches obstacles and the table but never itself, and
-obstacles never touch each other or the floor. Virtual obstacles (the paper's perceived spheres)
-have no contact at all.
+Contact filtering: robot geoms have contype 1 / conaffinity 2, the floor (and physical obstacles with
+``body_contact="mujoco"``) contype 2 / conaffinity 1, so the robot touches the table but never itself, and
+obstacles never touch each other or the floor. A physical obstacle's contact with the robot is, by default,
+the tissue contact of :mod:`pliant.sim.tissue` (its geom has no MuJoCo contact). Virtual obstacles (the
+paper's perceived spheres) have no contact at all.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
@@ -21,7 +21,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from pliant.errors import ConfigError
-from pliant.robot.description import DEFAULT_JOINT_DAMPING, RobotDescription
+from pliant.robot.description import RobotDescription
+from pliant.sim.plant_options import INTEGRATORS
+from pliant.sim.plant_options import PlantOptions as PlantOptions  # its home before plant_options; still imported here
 
 ROBOT_CONTYPE, ROBOT_CONAFFINITY = 1, 2
 OBSTACLE_CONTYPE, OBSTACLE_CONAFFINITY = 2, 1
@@ -38,51 +40,6 @@ JOINT_RGBA = (0.22, 0.22, 0.24, 1.0)
 FLANGE_RGBA = (0.05, 0.05, 0.05, 1.0)
 #: Radius [m] of the drawn link bodies, base link to link 7, of a robot whose description gives none.
 LINK_RADII = (0.11, 0.085, 0.085, 0.075, 0.075, 0.065, 0.065, 0.05)
-
-
-@dataclass(frozen=True, slots=True)
-class PlantOptions:
-    """Physical properties of the simulated plant.
-
-    Attributes:
-        timestep: Physics step [s].
-        armature: Rotor inertia per joint [kg m^2]; use the controller model's value (None: the robot
-            description's).
-        joint_damping: Viscous joint friction [Nms/rad].
-        joint_friction: Coulomb joint friction (MuJoCo frictionloss) [Nm].
-        payload_mass: Unmodelled point-like payload at the flange [kg] (0: none).
-        payload_offset: Payload centre in the flange frame [m].
-        integrator: MuJoCo integrator name: "implicitfast", "Euler" or "RK4".
-        floor: Add the workbench plane z = 0 as a contact surface.
-    """
-
-    timestep: float = 0.001
-    armature: float | None = None
-    joint_damping: float = DEFAULT_JOINT_DAMPING
-    joint_friction: float = 0.0
-    payload_mass: float = 0.0
-    payload_offset: tuple[float, float, float] = (0.0, 0.0, 0.05)
-    integrator: str = "implicitfast"
-    floor: bool = True
-
-    def __post_init__(self) -> None:
-        if not 0.0 < self.timestep <= 0.01:
-            raise ConfigError(f"timestep: expected 0 < dt <= 0.01 s, got {self.timestep}")
-        for name in ("armature", "joint_damping", "joint_friction", "payload_mass"):
-            value = getattr(self, name)
-            if value is None and name == "armature":
-                continue
-            if not np.isfinite(value) or value < 0.0:
-                raise ConfigError(f"{name}: expected a finite value >= 0, got {value}")
-        if self.integrator not in _INTEGRATORS:
-            raise ConfigError(f"integrator: expected one of {sorted(_INTEGRATORS)}, got {self.integrator!r}")
-
-
-_INTEGRATORS = {
-    "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
-    "Euler": mujoco.mjtIntegrator.mjINT_EULER,
-    "RK4": mujoco.mjtIntegrator.mjINT_RK4,
-}
 
 
 class SceneBuilder:
@@ -111,7 +68,7 @@ class SceneBuilder:
         spec.compiler.fusestatic = False
         spec.compiler.discardvisual = False  # the URDF loader sets it, which drops every contact-free geom
         spec.option.timestep = self.options.timestep
-        spec.option.integrator = _INTEGRATORS[self.options.integrator]
+        spec.option.integrator = INTEGRATORS[self.options.integrator]
         spec.visual.quality.shadowsize = 1024
         self.spec = spec
         self._obstacle_names: list[str] = []
@@ -263,35 +220,64 @@ class SceneBuilder:
         stiffness: float,
         damping_ratio: float = 0.7,
         rgba: tuple[float, ...] = (0.9, 0.3, 0.3, 0.7),
+        *,
+        hold_stiffness: float | None = None,
+        clamped: bool = False,
     ) -> str:
-        """A physical sphere of ``mass`` [kg] hung on a 3-D spring of ``stiffness`` [N/m] from a mocap anchor.
+        """A physical sphere of ``mass`` [kg] hung on a 3-D spring from a mocap anchor (a body region).
 
         The anchor follows the kinematic motion; the sphere touches the robot, so contact forces are
-        measured (the ISO/TS 15066 body model: effective mass and spring constant of a body region).
+        measured (the ISO/TS 15066 body model: effective mass and spring constant ``stiffness`` [N/m] of a body
+        region). With ``options.body_contact == "tissue"`` the contact itself is the region's spring
+        (:mod:`pliant.sim.tissue`) and the sphere has no MuJoCo contact with the robot; with ``"mujoco"`` it
+        touches the robot through MuJoCo's soft contact (``options.contact_solref`` / ``contact_solimp``). Gravity
+        is compensated on the sphere (the person carries the limb), so a soft hold spring does not sag.
+
+        Args:
+            hold_stiffness: Spring [N/m] that holds the sphere at its anchor (how firmly the person holds the
+                limb where it is), damped at ``damping_ratio``; None: ``options.body_hold_ratio * stiffness``.
+            clamped: The sphere is fixed to its anchor (no springs): a region pinned against a rigid surface
+                (Annex A's constrained contact, catalogue #20).
+
         Returns the name of the physical body (its anchor is ``name + "_anchor"``).
         """
         anchor = self._new_mocap(name + "_anchor")
         body = anchor.add_body(name=name)
         body.mass = _positive(mass, "mass")
+        body.gravcomp = 1.0  # the person carries the limb's weight; the hold spring only resists displacement
         body.inertia = [0.4 * mass * radius * radius] * 3
-        c = 2.0 * damping_ratio * np.sqrt(_positive(stiffness, "stiffness") * mass)
+        _positive(stiffness, "stiffness")
+        hold = self.options.body_hold_ratio * stiffness if hold_stiffness is None else hold_stiffness
+        hold = _positive(hold, "hold_stiffness")
+        c = 2.0 * damping_ratio * np.sqrt(hold * mass)
         for axis, vec in zip("xyz", np.eye(3), strict=True):
+            if clamped:
+                break
             body.add_joint(
                 name=f"{name}_slide_{axis}",
                 type=mujoco.mjtJoint.mjJNT_SLIDE,
                 axis=list(vec),
-                stiffness=[stiffness, 0.0, 0.0],
+                stiffness=[hold, 0.0, 0.0],
                 damping=[c, 0.0, 0.0],
             )
+        tissue = self.options.body_contact == "tissue"
+        solver: dict[str, object] = {}
+        if self.options.contact_solref is not None:
+            solver["solref"] = list(self.options.contact_solref)
+        if self.options.contact_solimp is not None:
+            solver["solimp"] = list(self.options.contact_solimp)
+        if solver:
+            solver["priority"] = 1  # these settings, not a mix with the robot geom's
         body.add_geom(
             name=f"{name}_geom",
             type=mujoco.mjtGeom.mjGEOM_SPHERE,
             size=[_positive(radius, "radius"), 0, 0],
             rgba=list(rgba),
-            contype=OBSTACLE_CONTYPE,
-            conaffinity=OBSTACLE_CONAFFINITY,
+            contype=0 if tissue else OBSTACLE_CONTYPE,
+            conaffinity=0 if tissue else OBSTACLE_CONAFFINITY,
             condim=3,
             mass=0.0,
+            **solver,
         )
         self._obstacle_names.append(name)
         return name
