@@ -1,7 +1,7 @@
 """Closed-loop catalogue measurements of the motion itself: #7 singular configurations, #11 joint limits, #21 the
 push of the paper's Fig. 8, #22 model mismatch, #23 cycle time and jitter (docs/safety.md §3).
 
-The thresholds are the catalogue's (../shared/spec/safety.md §3 table); each function returns
+The thresholds are the catalogue's (docs/safety.md §3); each function returns
 :class:`~pliant.reliability.measurement.Measurement` rows whose ``limits`` are those thresholds.
 """
 

@@ -3,7 +3,7 @@
 Both run the paper's scenario 1 (three spheres crossing the reach, docs/scenarios.md) through ``run_config`` with
 overrides; the clearance is the true one (MuJoCo capsule geometry against the true spheres). The obstacle rule is
 the project default (the estimator predicts to the tick and inflates by its uncertainty, docs/algorithm.md §9).
-Thresholds are the catalogue's (docs/safety.md §3, ../shared/spec/safety.md A7).
+Thresholds are the catalogue's (docs/safety.md §3).
 """
 
 from __future__ import annotations

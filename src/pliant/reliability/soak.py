@@ -12,7 +12,7 @@ Measured: non-finite torques or states, MuJoCo warnings, latched faults, torque-
 p99.9 CPU time (held to 3 ms; the wall time, which includes other processes' time slices, is reported), episode
 success (flange within 1 cm of the goal at the episode's end, counted over episodes without a push or a
 blackout), the reference quaternion's norm drift, and the process's resident memory (RSS) growth. Thresholds:
-catalogue #27 (../shared/spec/safety.md A7).
+catalogue #27 (docs/safety.md §3).
 """
 
 from __future__ import annotations
