@@ -505,7 +505,7 @@ def _add_collide(sub: Subparsers) -> argparse.ArgumentParser:
     p.add_argument("--regions", nargs="+", metavar="REGION", help="body regions (default: all 12 of Table A.3)")
     p.add_argument("--speeds", nargs="+", type=speed, metavar="M_PER_S", help="link speeds (default 0.1..1.0)")
     p.add_argument("--out", default="runs/collide", help="folder for collisions.md, .csv, .json")
-    p.add_argument("--quick", action="store_true", help="speeds 0.25, 0.5, 0.75, 1.0 only")
+    p.add_argument("--quick", action="store_true", help="speeds 0.25, 0.5, 0.75, 1.0 only (without --speeds)")
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     p.set_defaults(func=_cmd_collide)
     return p

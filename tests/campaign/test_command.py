@@ -73,3 +73,20 @@ def test_the_summary_counts_collisions_forces_and_successes():
     assert s["runs"] == 3 and s["errors"] == 1 and s["collision_rate"] == 0.5
     assert s["with_body"] == 1 and s["over_transient"] == 1.0 and s["over_quasi_static"] == 0.0
     assert s["success_rate"] == 0.5 and s["completion_median"] == 9.0 and s["max_peak_ratio"] == 1.5
+
+
+def test_resume_with_other_inputs_is_refused(capsys, tmp_path):
+    out = tmp_path / "c"
+    argv = ["campaign", "s1_three_spheres", "--trials", "1", "--controllers", "proposed", "--workers", "1"]
+    assert _run(capsys, [*argv, "--set", "duration=0.2", "--out", str(out), "--quiet"])[0] == 0
+    code, _, err = _run(capsys, [*argv, "--seed", "1", "--set", "duration=0.2", "--out", str(out), "--resume"])
+    assert code == 2 and len(err) == 1 and "--resume: expected the inputs of" in err[0]
+    report = (out / "report.md").read_text()
+    assert "--set duration=0.2" in report and "--undetected-fraction 0.3" in report  # the command reproduces it
+
+
+def test_a_bad_override_writes_nothing(capsys, tmp_path):
+    out = tmp_path / "never"
+    code, _, err = _run(capsys, ["campaign", "s1_three_spheres", "--trials", "1", "--set", "duration=-1",
+                                 "--out", str(out)])  # fmt: skip
+    assert code == 2 and len(err) == 1 and not out.exists()

@@ -80,3 +80,11 @@ def test_catalogue_rows_hold_for_the_hand_and_flag_the_face():
 def test_clamp_of_an_unknown_region_is_an_error():
     with pytest.raises(iso15066.ConfigError, match="region"):
         clamp("tail")
+
+
+def test_each_region_and_speed_counts_once():
+    from pliant.body.iso15066 import BodyRegion
+    from pliant.reliability.collision import check_inputs
+
+    regions, speeds = check_inputs(["hand", "Hands", "forearm", "lower_arm"], [0.3, 0.3, 0.1])
+    assert regions == [BodyRegion.HAND, BodyRegion.LOWER_ARM] and speeds == [0.1, 0.3]

@@ -14,7 +14,8 @@ from pliant.cli import main
         (["--speeds", "0"], "expected a speed > 0 m/s"),
         (["--speeds", "-0.5"], "expected a speed > 0 m/s"),
         (["--speeds", "fast"], "expected a speed in m/s"),
-        (["--speeds", "3.0"], "expected a link speed 0 < v <= 2 m/s"),
+        (["--speeds", "3.0"], "expected a link speed 0 < v <= 1 m/s"),
+        (["--speeds", "1.5"], "expected a link speed 0 < v <= 1 m/s"),
     ],
 )
 def test_bad_input_exits_2_with_one_line(capsys, tmp_path, argv, needle):

@@ -303,3 +303,12 @@ def test_the_output_folder_is_checked_before_simulating(tmp_path, monkeypatch):
         registry.run("s1_three_spheres", out_dir=blocker)
     with pytest.raises(ScenarioError, match="cannot write there"):
         registry.run_file(config.config_path("s1_three_spheres"), out_dir=blocker / "sub")
+
+
+def test_an_unknown_body_region_fails_validation_as_it_would_fail_the_run():
+    from pliant.errors import ScenarioError
+    from pliant.scenarios.registry import load
+
+    with pytest.raises(ScenarioError, match=r"obstacle 'hand'.*body region: expected one of"):
+        load("s3_push", ["obstacles.1.region=elbow"])
+    assert load("s3_push", ["obstacles.1.region=forearm"])  # an alias of lower_arm

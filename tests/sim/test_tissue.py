@@ -88,3 +88,17 @@ def test_the_robots_effective_mass_at_a_point_is_pinocchios():
         jv = kin.J[:3]
         assert mass == pytest.approx(1.0 / (u @ jv @ np.linalg.solve(kin.M, jv.T) @ u), rel=1e-6)
         assert speed == pytest.approx(u @ jv @ dq, abs=1e-9)
+
+
+def test_rk4_with_the_tissue_contact_is_a_config_error():
+    """The tissue force is applied between mj_step1 and mj_step2, which MuJoCo runs only with Euler or implicit
+    integrators: RK4 there was silently Euler (bit-identical runs)."""
+    import pytest
+
+    from pliant.errors import PliantError
+    from pliant.scenarios import registry
+    from pliant.scenarios.build import build
+
+    with pytest.raises(PliantError, match="RK4"):
+        build(registry.load("s3_push", ["plant.integrator=RK4"]))
+    build(registry.load("s3_push", ["plant.integrator=RK4", "plant.body_contact=mujoco"]))  # MuJoCo's contact: fine

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -68,7 +69,7 @@ class RegionResult:
         best = 0.0
         for v in sorted(self.impacts):
             trial = self.impacts[v]
-            if trial.peak > tr:
+            if not np.isfinite(trial.v_contact) or trial.peak > tr:  # no contact: that speed was not tested
                 break
             best = max(best, trial.v_contact)
         return best
@@ -84,7 +85,7 @@ class RegionResult:
 
 
 def check_inputs(regions: Sequence[str], speeds: Sequence[float]) -> tuple[list[BodyRegion], list[float]]:
-    """The regions parsed and the speeds checked (finite, > 0, at most 2 m/s).
+    """The regions parsed (each once) and the speeds checked (finite, 0 < v <= 1 m/s, each once).
 
     Raises:
         ConfigError: an unknown region or a bad speed, naming what is allowed.
@@ -92,15 +93,17 @@ def check_inputs(regions: Sequence[str], speeds: Sequence[float]) -> tuple[list[
     parsed = []
     for name in regions:
         try:
-            parsed.append(BodyRegion.parse(name))
+            region = BodyRegion.parse(name)
+            if region not in parsed:  # "hand" and "Hands" are one region
+                parsed.append(region)
         except ConfigError:
             raise ConfigError(f"region {name!r}: expected one of {', '.join(r.value for r in REGIONS)}") from None
     for v in speeds:
-        if not (np.isfinite(v) and 0.0 < v <= 2.0):
-            raise ConfigError(f"speed {v!r}: expected a link speed 0 < v <= 2 m/s")
+        if not (np.isfinite(v) and 0.0 < v <= 1.0):  # the catalogue's range; faster lines outrun the DMP (c_sig)
+            raise ConfigError(f"speed {v!r}: expected a link speed 0 < v <= 1 m/s")
     if not parsed or not speeds:
         raise ConfigError("expected at least one region and one speed")
-    return parsed, sorted(float(v) for v in speeds)
+    return parsed, sorted({float(v) for v in speeds})
 
 
 def campaign(
@@ -212,7 +215,7 @@ def rows(results: Sequence[RegionResult]) -> list[dict[str, object]]:
                     "region": r.region.value, "scheme": r.scheme, "kind": "impact", "speed_mps": v,
                     "commanded_mps": t.speed, "link_speed_mps": t.v_contact, "m_robot_kg": t.m_robot,
                     "peak_N": t.peak, "annex_a_N": t.annex_a(), "steady_N": None,
-                    "limit_N": tr, "within_limit": tr is not None and t.peak <= tr,
+                    "limit_N": tr, "within_limit": tr is not None and bool(np.isfinite(t.v_contact)) and t.peak <= tr,
                 }
             )  # fmt: skip
         if r.clamp is not None:
@@ -240,7 +243,10 @@ def write(results: Sequence[RegionResult], out_dir: Path) -> list[Path]:
         writer = csv.DictWriter(fh, fieldnames=keys)
         writer.writeheader()
         writer.writerows(table)
-    js.write_text(json.dumps(table, indent=1))
+    clean = [
+        {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in row.items()} for row in table
+    ]
+    js.write_text(json.dumps(clean, indent=1))  # strict JSON: a NaN (no contact) is null
     return [md, csv_path, js]
 
 

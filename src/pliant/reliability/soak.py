@@ -242,7 +242,7 @@ def _push(t: float, pushes: list[tuple[float, float]]) -> np.ndarray:
 
 def measurement(rep: SoakReport, case: str) -> Measurement:
     """The report row of a soak (catalogue #27)."""
-    success = rep.successes / rep.undisturbed if rep.undisturbed else 0.0
+    success = rep.successes / rep.undisturbed if rep.undisturbed else float("nan")  # nothing to judge
     values = {
         "simulated_s": rep.simulated_s,
         "episodes": float(rep.episodes),
@@ -263,6 +263,9 @@ def measurement(rep: SoakReport, case: str) -> Measurement:
         "success_rate": SUCCESS_MIN, "step_p99.9_us": STEP_P999_MAX_US, "quat_drift": QUAT_DRIFT_MAX,
     }  # fmt: skip
     note = f"{rep.pushes} pushes, {rep.blackouts} blackouts, {rep.undisturbed} undisturbed episodes"
+    if not rep.undisturbed:  # every episode was pushed or blacked out: the success rate is not measured
+        del limits["success_rate"]
+        note += " (success not measured)"
     if rep.simulated_s >= 3000.0:
         limits["rss_growth_MB_per_h"] = RSS_GROWTH_MAX_MB_PER_H
     else:

@@ -24,9 +24,10 @@ from pydantic import Field, ValidationError, model_validator
 from pydantic_core import PydanticCustomError
 
 from pliant.avoidance.params import AvoidanceParams
+from pliant.body.iso15066 import BodyRegion
 from pliant.control.params import ControllerParams, SafetyParams
 from pliant.dmp.params import DMPParams
-from pliant.errors import ScenarioError
+from pliant.errors import ConfigError, ScenarioError
 from pliant.estimation.params import EstimatorParams
 from pliant.perception.human import HumanWorker
 from pliant.perception.sensor import PerceptionModel
@@ -232,6 +233,11 @@ class ObstacleConfig(_Strict):
             )
         if self.physical and self.region is None:
             raise ValueError(f"{who}: a physical body needs an ISO/TS 15066 region")
+        if self.region is not None:
+            try:
+                BodyRegion.parse(self.region)  # the run would reject it: so must validate
+            except ConfigError as exc:
+                raise ValueError(f"{who}: {exc}") from None
         if self.shape in ("sphere", "capsule") and self.radius is None:
             raise ValueError(f"{who}: a {self.shape} needs 'radius' [m]")
         if self.shape == "capsule":

@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from pliant.body.iso15066 import BodyRegion, effective_mass, stiffness
+from pliant.errors import ConfigError
 from pliant.robot.description import RobotDescription
 from pliant.sim.furniture import Furniture, add_furniture
 from pliant.sim.ground_truth import GroundTruth, PhysicalBody
@@ -214,6 +215,11 @@ def build_cell(
     )
     tissue = None
     if physical and builder.options.body_contact == "tissue":
+        if builder.options.integrator == "RK4":  # the tissue force goes in between mj_step1 and mj_step2: no RK4
+            raise ConfigError(
+                "plant.integrator: expected 'implicitfast' or 'Euler' with physical bodies on the tissue contact "
+                "(MuJoCo's split step mj_step1/mj_step2 does not run RK4), got 'RK4'; or set plant.body_contact: mujoco"
+            )
         bodies = [
             TissueBody(
                 pb.body_id,

@@ -17,8 +17,11 @@ The force acts at the overlap's mid point, on the body's centre of mass and, opp
 friction ``|F_t| <= μ F_n`` (μ = ``PlantOptions.tissue_friction``, 1 as MuJoCo's default contact) opposes the slip
 of the body along the link; below the bound it sticks (:meth:`TissueContact._friction`). The force is explicit:
 stable while ``√(K/m) dt`` ≪ 2 with m the reduced mass of body and link (the hand, the stiffest region per mass:
-0.39 at dt = 1 ms), and accurate to a few % while the impact's half period π √(m/K) spans several steps (8 ms
-for the hand, 40 ms for the chest).
+0.39 at dt = 1 ms). It is not converged at the default 1 ms step for the stiff, light regions: S3's hand peak reads
+128.5 N at 1 ms, 98.7 N at 0.5 ms and 97.5 N at 0.25 ms (a hand driven into the wrist: 407 / 268 / 248 N), so at
+1 ms the reported peak is ~30 % high, on the safe side (docs/decisions.md). A sphere that starts overlapping a
+link gets the full spring force at once (a ~20 kN kick for a hand placed inside the flange): place bodies clear of
+the robot at t = 0.
 """
 
 from __future__ import annotations
