@@ -39,6 +39,7 @@ from typing import Any
 import numpy as np
 
 from pliant.avoidance.params import AvoidanceParams
+from pliant.cli import int_at_least
 from pliant.control.controller import Controller
 from pliant.control.params import ControllerParams, SafetyParams
 from pliant.control.state import RobotState
@@ -354,25 +355,10 @@ def fuzz(ticks: int, seed: int, progress: bool = False, robot: RobotModel | None
     return report
 
 
-def _at_least(minimum: int) -> Any:
-    """An argparse type: an integer >= ``minimum`` (a one-line usage error otherwise)."""
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {text!r}") from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(f"expected an integer >= {minimum}, got {value}")
-        return value
-
-    return parse
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--ticks", type=_at_least(1), default=1_000_000, help="ticks to fuzz, >= 1 (default 10^6)")
-    ap.add_argument("--seed", type=_at_least(0), default=None, help="an integer >= 0; random when omitted (printed)")
+    ap.add_argument("--ticks", type=int_at_least(1), default=1_000_000, help="ticks to fuzz, >= 1 (default 10^6)")
+    ap.add_argument("--seed", type=int_at_least(0), default=None, help="an integer >= 0; random when omitted (printed)")
     args = ap.parse_args(argv)
     seed = args.seed if args.seed is not None else int(np.random.SeedSequence().generate_state(1)[0])
     print(f"fuzzing Controller.step: {args.ticks} ticks, seed {seed}")

@@ -12,20 +12,14 @@ from __future__ import annotations
 import argparse
 import sys
 
+from pliant.cli import int_at_least
 from pliant.reliability.soak import measurement, soak
-
-
-def _seed(text: str) -> int:
-    value = int(text) if text.lstrip("-").isdigit() else -1
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 0, got {text!r}")
-    return value
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--duration", type=float, default=3600.0, help="simulated seconds (default 3600)")
-    ap.add_argument("--seed", type=_seed, default=27, help="random seed, an integer >= 0 (default 27)")
+    ap.add_argument("--seed", type=int_at_least(0), default=27, help="random seed, an integer >= 0 (default 27)")
     ap.add_argument("--push-every", type=float, default=180.0, help="seconds between pushes (0: none)")
     ap.add_argument("--blackout-every", type=float, default=150.0, help="seconds between blackouts (0: none)")
     args = ap.parse_args(argv)

@@ -66,7 +66,7 @@ def check_out_file(path: str | Path) -> Path:
     return out
 
 
-def _count(minimum: int) -> Callable[[str], int]:
+def int_at_least(minimum: int) -> Callable[[str], int]:
     """An argparse type: an integer >= ``minimum``."""
 
     def parse(text: str) -> int:
@@ -427,7 +427,7 @@ def _add_drive(sub: Subparsers) -> argparse.ArgumentParser:
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key")
     p.add_argument("--no-home", action="store_true", help="start the task where the robot is (no move to start_q)")
     p.add_argument(
-        "--rt-priority", type=_count(0), default=0, help="SCHED_FIFO priority of the control loop (root; 0: none)"
+        "--rt-priority", type=int_at_least(0), default=0, help="SCHED_FIFO priority of the control loop (root; 0: none)"
     )
     p.set_defaults(func=_cmd_drive)
     return p
@@ -462,8 +462,8 @@ def _add_export(sub: Subparsers) -> argparse.ArgumentParser:
 
 def _add_bench(sub: Subparsers) -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="time the control tick and the closed loop (median, p99)")
-    p.add_argument("--ticks", type=_count(1), default=5000, help="timed ticks per row (>= 1)")
-    p.add_argument("--spheres", type=_count(0), default=20, help="obstacle spheres (>= 0)")
+    p.add_argument("--ticks", type=int_at_least(1), default=5000, help="timed ticks per row (>= 1)")
+    p.add_argument("--spheres", type=int_at_least(0), default=20, help="obstacle spheres (>= 0)")
     p.set_defaults(func=_cmd_bench)
     return p
 
@@ -473,13 +473,13 @@ def _add_campaign(sub: Subparsers) -> argparse.ArgumentParser:
         "campaign", help="compare controllers on randomized trials (--trials), or sweep perception seeds (--seeds)"
     )
     p.add_argument("scenario", help=SCENARIO_HELP + " (--trials: the task every trial keeps)")
-    p.add_argument("--seeds", type=_count(1), help="sweep: number of perception seeds 0..N-1 (>= 1, default 5)")
+    p.add_argument("--seeds", type=int_at_least(1), help="sweep: number of perception seeds 0..N-1 (>= 1, default 5)")
     p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", help="override a config key")
     p.add_argument("--json", help="sweep: write the per-seed numbers to this file")
-    p.add_argument("--trials", type=_count(1), help="comparison: number of randomized trials (>= 1)")
-    p.add_argument("--seed", type=_count(0), default=0, help="comparison: the campaign seed (default 0)")
+    p.add_argument("--trials", type=int_at_least(1), help="comparison: number of randomized trials (>= 1)")
+    p.add_argument("--seed", type=int_at_least(0), default=0, help="comparison: the campaign seed (default 0)")
     p.add_argument("--controllers", help="comparison: comma-separated controllers (default compliant,stiff,proposed)")
-    p.add_argument("--workers", type=_count(1), help="comparison: local worker processes (default: the CPU count)")
+    p.add_argument("--workers", type=int_at_least(1), help="comparison: local worker processes (default: CPU count)")
     p.add_argument("--scheduler", metavar="ADDRESS", help="comparison: a Dask scheduler (tcp://host:port)")
     p.add_argument("--out", help="comparison: folder for results.parquet, report.md, figures/")
     p.add_argument("--resume", action="store_true", help="comparison: skip the runs already in OUT/results.parquet")

@@ -39,8 +39,6 @@ def _command(args: argparse.Namespace, controllers: tuple[str, ...]) -> str:
 def run_from_args(args: argparse.Namespace) -> int:
     """Run the campaign the arguments describe; write results.parquet, report.md and figures/ under ``--out``."""
     controllers = parse_controllers(args.controllers)
-    if args.trials < 1:
-        raise ConfigError(f"--trials: expected an integer >= 1, got {args.trials}")
     workers = args.workers if args.workers is not None else max(1, os.cpu_count() or 1)
     if not 0.0 <= args.undetected_fraction <= 1.0:
         raise ConfigError(f"--undetected-fraction: expected a fraction in [0, 1], got {args.undetected_fraction}")
