@@ -1,9 +1,12 @@
-"""The full control tick (model + avoidance + DMP + impedance + nullspace + safety) and the closed-loop RTF.
+"""The full control tick (model + avoidance + DMP + impedance + nullspace + safety) and the closed loops, each also
+in bare ``mj_step`` medians of the same run.
 
-python benchmarks/bench_controller.py        (same as `pliant bench`)
+python benchmarks/bench_controller.py [--ticks N] [--json PATH] ...     (the same as `pliant bench ...`)
 """
 
-from pliant.benchmark import main
+import sys
+
+from pliant.cli import main
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main(["bench", *sys.argv[1:]]))

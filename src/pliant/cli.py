@@ -1,4 +1,5 @@
-"""Command line: ``pliant info | list | validate | run | drive | view | figures | export | bench | campaign | collide``.
+"""Command line: ``pliant info | list | validate | run | drive | view | figures | export | bench | campaign | collide |
+warmup``.
 
 A scenario is a shipped name (``pliant list``) or the path of a YAML scenario file (docs/scenarios.md):
 a name has no ``.yaml``/``.yml`` suffix and no path separator.
@@ -300,7 +301,16 @@ def _cmd_export(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     from pliant.benchmark import main as bench_main
 
-    bench_main(ticks=args.ticks, spheres=args.spheres)
+    if args.loop_duration is not None and not 0.0 < args.loop_duration < float("inf"):
+        raise ConfigError(f"--loop-duration: expected a time > 0 s, got {args.loop_duration}")
+    json_out = check_out_file(args.json) if args.json else None
+    bench_main(
+        ticks=args.ticks,
+        spheres=args.spheres,
+        loop_duration=args.loop_duration,
+        scenario=None if args.no_scenario else "s1_three_spheres",
+        json_path=json_out,
+    )
     return EXIT_OK
 
 
@@ -369,6 +379,14 @@ def _cmd_collide(args: argparse.Namespace) -> int:
     if not args.quiet:
         print(collision.markdown(results))
         print("wrote " + ", ".join(str(p) for p in paths))
+    return EXIT_OK
+
+
+def _cmd_warmup(args: argparse.Namespace) -> int:
+    """Compile the numba kernels of the shipped scenarios (or ``--only`` these) into the cache."""
+    from pliant.warmup import warmup
+
+    warmup(args.only or (), ticks=args.ticks, campaign=args.campaign, progress=None if args.quiet else print)
     return EXIT_OK
 
 
@@ -464,6 +482,9 @@ def _add_bench(sub: Subparsers) -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="time the control tick and the closed loop (median, p99)")
     p.add_argument("--ticks", type=int_at_least(1), default=5000, help="timed ticks per row (>= 1)")
     p.add_argument("--spheres", type=int_at_least(0), default=20, help="obstacle spheres (>= 0)")
+    p.add_argument("--loop-duration", type=float, help="simulated seconds per closed loop (default 10; S1: its own)")
+    p.add_argument("--no-scenario", action="store_true", help="skip the S1 scenario's closed loop")
+    p.add_argument("--json", metavar="PATH", help="also write the numbers to this JSON file")
     p.set_defaults(func=_cmd_bench)
     return p
 
@@ -511,6 +532,18 @@ def _add_collide(sub: Subparsers) -> argparse.ArgumentParser:
     return p
 
 
+def _add_warmup(sub: Subparsers) -> argparse.ArgumentParser:
+    from pliant.warmup import DEFAULT_TICKS
+
+    p = sub.add_parser("warmup", help="compile the numba kernels of the shipped scenarios into the cache (once)")
+    p.add_argument("--only", nargs="+", metavar="SCENARIO", help="these scenarios only (names or .yaml files)")
+    p.add_argument("--ticks", type=int_at_least(1), default=DEFAULT_TICKS, help="control ticks per scenario (>= 1)")
+    p.add_argument("--campaign", action="store_true", help="also the campaign's controller variants (on S1)")
+    p.add_argument("--quiet", action="store_true", help="print nothing but errors")
+    p.set_defaults(func=_cmd_warmup)
+    return p
+
+
 #: The subcommands, in `pliant --help` order: add a registration function to add one.
 COMMANDS: list[Callable[[Subparsers], argparse.ArgumentParser]] = [
     _add_info,
@@ -524,6 +557,7 @@ COMMANDS: list[Callable[[Subparsers], argparse.ArgumentParser]] = [
     _add_bench,
     _add_campaign,
     _add_collide,
+    _add_warmup,
 ]
 
 

@@ -155,3 +155,26 @@ def test_predict_reuses_its_arrays_until_the_track_set_changes():
     est.update(_frame(0.04, [1, 2], [[0.002, 0, 0], [1, 1, 1]]))
     third = est.predict(0.05)
     assert third is not first and third.version != first.version
+
+
+def test_a_copied_or_pickled_estimator_goes_on_as_the_original():
+    """A copy's arrays are copies, not views of its workspace: it lays them out again and does not predict from a
+    frozen state (a deep-copied controller avoided with stale obstacles before)."""
+    import copy
+    import pickle
+
+    est = ObstacleEstimator()
+    for k in range(20):
+        t = k * 0.01
+        est.update(_frame(t, [1, 2], [[0.5 * t, 0, 0], [1, 0.2 * t, 1]]))
+    twins = [copy.deepcopy(est), pickle.loads(pickle.dumps(est))]
+    for k in range(20, 40):
+        t = k * 0.01
+        frame = _frame(t, [1, 2], [[0.5 * t, 0, 0], [1, 0.2 * t, 1]])
+        for e in (est, *twins):
+            e.update(frame)
+        want = est.predict_inflated(t + 0.005, 2.0, 0.1)
+        for twin in twins:
+            got = twin.predict_inflated(t + 0.005, 2.0, 0.1)
+            np.testing.assert_array_equal(got.obstacles.sphere_centers, want.obstacles.sphere_centers)
+            np.testing.assert_array_equal(got.inflated, want.inflated)

@@ -140,6 +140,8 @@ class Workspace(NamedTuple):
         capsule_min: Output true minimum distance per capsule [m], (C,).
         distance: Pair table d_ij [m], (C, columns), or (0, 0) to skip the table.
         gradient: Pair table ∂d_ij/∂q [m/rad], (C, columns, n), or (0, 0, 0).
+        bounds: Scratch: each capsule's axis midpoint [m], half length [m] and squared axis length [m²], (C, 5), for
+            the cheap pass that skips a sphere no nearer than the influence distance and the capsule's minimum.
     """
 
     prev_normals: FloatArray
@@ -151,6 +153,7 @@ class Workspace(NamedTuple):
     capsule_min: FloatArray
     distance: FloatArray
     gradient: FloatArray
+    bounds: FloatArray
 
 
 class KernelStats(NamedTuple):
@@ -298,6 +301,18 @@ def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cove
     W = 0.0
     for i in range(C):
         W += w[i]
+    # The cheap pass (two-pass avoidance): a sphere whose distance to capsule i is at least max(influence, the
+    # capsule's minimum so far) adds nothing (hard saturation: d' >= ρ gives (0, 0)) and moves no minimum, so its
+    # exact witness is skipped; the outputs are those of the full pass, bit for bit. Two lower bounds of the
+    # centre's distance to the axis segment, without a division or a root: to the segment's midpoint less its half
+    # length, and to the axis line. Off with the soft saturation (every pair contributes) and the pair table.
+    bounds = work.bounds
+    cull = not prm.soft and not store
+    for i in range(C):
+        ux, uy, uz = B[i, 0] - A[i, 0], B[i, 1] - A[i, 1], B[i, 2] - A[i, 2]
+        bounds[i, 0], bounds[i, 1], bounds[i, 2] = A[i, 0] + 0.5 * ux, A[i, 1] + 0.5 * uy, A[i, 2] + 0.5 * uz
+        bounds[i, 4] = ux * ux + uy * uy + uz * uz
+        bounds[i, 3] = 0.5 * math.sqrt(bounds[i, 4])
     S = 0.0
     T = 0.0  # Σ coef ∂d_ij/∂t: ∂m/∂t = m² T / N, chained like q̇_c (docs/algorithm.md §6.9)
     nvalid = 0
@@ -354,6 +369,19 @@ def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cove
             dropped += 1
             continue
         for i in range(i0, i1):
+            if cull and kind == _SPHERE:
+                far = cap_min[i] if cap_min[i] > prm.influence else prm.influence
+                lim = far + rad[i] + ro + 1e-9  # (+ a margin far above the round-off of the bounds)
+                mx, my, mz = ox - bounds[i, 0], oy - bounds[i, 1], oz - bounds[i, 2]
+                reach = lim + bounds[i, 3]
+                if mx * mx + my * my + mz * mz >= reach * reach:
+                    continue
+                ux, uy, uz = B[i, 0] - A[i, 0], B[i, 1] - A[i, 1], B[i, 2] - A[i, 2]
+                cx, cy, cz = ox - A[i, 0], oy - A[i, 1], oz - A[i, 2]
+                kx, ky, kz = cy * uz - cz * uy, cz * ux - cx * uz, cx * uy - cy * ux  # |k| = line distance |u|
+                uu = bounds[i, 4]
+                if uu > 1e-12 and kx * kx + ky * ky + kz * kz >= lim * lim * uu:
+                    continue
             # -- the pair's witness: axis parameter t on capsule i (t_b on capsule ib), distance d, normal n
             # (sphere and capsule witnesses are written out here, not taken from geometry.distances, so that the
             # previous normal is read only when the witness points coincide: 35 µs at 1000 spheres)

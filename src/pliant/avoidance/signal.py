@@ -104,7 +104,7 @@ class AvoidanceField:
         self._C = -1
         self._self_rows: tuple[int, ...] = ()
         self._params_args: tuple[Any, ...] = ()
-        self._work = Workspace(*(np.zeros(0),) * 9)
+        self._work = Workspace(*(np.zeros(0),) * 10)
         self._work_args: tuple[Any, ...] = ()
         self._boxes = _NO_BOXES
 
@@ -151,6 +151,7 @@ class AvoidanceField:
             capsule_min=np.zeros(c),
             distance=_EMPTY2,
             gradient=_EMPTY3,
+            bounds=np.zeros((c, 5)),
         )
         self._work_args = tuple(self._work)
 
@@ -161,26 +162,35 @@ class AvoidanceField:
         obstacles, params, workspace)`` as plain tuples, with the field's buffers sized for them (benchmarks time
         the bare kernel with these). Non-empty ``d_tab``/``g_tab`` (C, columns[, n]) also get the pair table."""
         caps = kin.capsules
-        c = caps.A.shape[0]
-        if c != self._C:
-            self._setup(c)
         if caps.J_A.shape[2] != self._n:
             raise ShapeError(f"capsule Jacobians: expected {self._n} joints, got {caps.J_A.shape[2]}")
+        obstacles, params, work = self.kernel_tuples(ob, caps.A.shape[0])
+        if d_tab.shape[0]:
+            work = tuple(self._work._replace(distance=d_tab, gradient=g_tab))
+        capsules = (caps.A, caps.B, caps.J_A, caps.J_B, caps.radius, caps.weight, kin.J)  # CapsuleSet order
+        return capsules, obstacles, params, work
+
+    def kernel_tuples(self, ob: Obstacles, capsules: int) -> tuple[tuple[Any, ...], tuple[Any, ...], tuple[Any, ...]]:
+        """``(obstacles, params, workspace)`` of the kernel for ``capsules`` robot capsules and the observation
+        ``ob``, with the field's buffers sized for them (the part of :meth:`kernel_args` that does not depend on the
+        configuration; the fused tick builds it once per observation).
+
+        Raises:
+            ShapeError: box arrays of mismatched shapes (an unvalidated ``Obstacles.trusted``).
+        """
+        if capsules != self._C:
+            self._setup(capsules)
         cols = ob.sphere_centers.shape[0] + ob.plane_points.shape[0] + ob.capsule_A.shape[0]
         nb = ob.box_centers.shape[0]
         cols += nb + len(self._self_rows)
         if self._work.prev_normals.shape[0] != cols:  # obstacle set changed: forget old normals
-            self._work = self._work._replace(prev_normals=np.zeros((cols, c, 3)))
+            self._work = self._work._replace(prev_normals=np.zeros((cols, capsules, 3)))
             self._work_args = tuple(self._work)
         # without box centres there are no box rows (mismatched rotations or extents of an unvalidated
         # ``Obstacles.trusted`` are the safety layer's to reject, and _box_rows raises on them)
         boxes = _box_rows(ob, self._boxes) if nb else _NO_BOXES
         if nb:
             self._boxes = boxes
-        work = self._work_args
-        if d_tab.shape[0]:
-            work = tuple(self._work._replace(distance=d_tab, gradient=g_tab))
-        capsules = (caps.A, caps.B, caps.J_A, caps.J_B, caps.radius, caps.weight, kin.J)  # CapsuleSet order
         obstacles = (
             ob.sphere_centers, ob.sphere_radii, ob.sphere_velocities,
             ob.plane_points, ob.plane_normals, ob.plane_influence,
@@ -188,7 +198,7 @@ class AvoidanceField:
             ob.capsule_velocities_A, ob.capsule_velocities_B,
             boxes,
         )  # fmt: skip  # ObstacleRows order
-        return capsules, obstacles, self._params_args, work
+        return obstacles, self._params_args, self._work_args
 
     def evaluate(self, kin: Kinematics, obstacles: Obstacles) -> AvoidanceSignal:
         """The avoidance signal for this tick (distances, eqs. 11-13, eq. 14, eq. 6).

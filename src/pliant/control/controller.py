@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -17,14 +17,16 @@ from numpy.typing import ArrayLike
 from pliant._types import FloatArray
 from pliant._validate import as_array
 from pliant.avoidance.params import AvoidanceParams
-from pliant.avoidance.signal import AvoidanceField, AvoidanceSignal
+from pliant.avoidance.signal import AvoidanceField
 from pliant.avoidance.steering import SteeringParams, steering_acceleration
 from pliant.body.flags import SafetyFlag
 from pliant.control._kernels import all_finite2, joint_limit_torque, joint_velocity_barrier
+from pliant.control.fused import FusedTick, Unfused, unsupported
 from pliant.control.impedance import ImpedanceLaw
 from pliant.control.nullspace import NullspaceDamping
+from pliant.control.output import ControlOutput
 from pliant.control.params import ControllerParams, SafetyParams
-from pliant.control.safety import SafetyLayer, StateVerdict
+from pliant.control.safety import ObstacleView, SafetyLayer, StateVerdict
 from pliant.control.split import ObstacleSplit
 from pliant.control.state import RobotState
 from pliant.dmp.held import explained_torque, own_error, time_scaling_error
@@ -34,7 +36,6 @@ from pliant.errors import ConfigError, PliantError
 from pliant.estimation.estimator import ObstacleEstimator
 from pliant.estimation.params import EstimatorParams
 from pliant.geometry.obstacles import Obstacles
-from pliant.robot.kinematics import Kinematics
 from pliant.robot.model import RobotModel
 
 #: A moving goal: time [s] -> (goal position [m], goal velocity [m/s]).
@@ -45,54 +46,6 @@ _DROPPED = int(SafetyFlag.OBSTACLES_DROPPED)
 _PAUSED = int(SafetyFlag.DMP_PAUSED)
 _GOAL_NONFINITE = int(SafetyFlag.GOAL_NONFINITE)
 _FAULT = int(SafetyFlag.FAULT)
-
-
-@dataclass(frozen=True, slots=True)
-class ControlOutput:
-    """Everything one tick produced (the run log is these values over time).
-
-    ``tau_cmd``, ``tau_gravity`` and the shared zero/NaN arrays of a hold are read-only views of arrays the
-    controller keeps; copy them to modify.
-
-    Attributes:
-        t: Time of the robot state [s].
-        tau_cmd: Commanded torque after the safety layer [Nm], shape (n,).
-        tau_gravity: Gravity compensation g(q) [Nm].
-        tau_task: Impedance torque J^T F (plus inertial feed-forward in ``ideal`` mode) [Nm].
-        tau_null: Nullspace torque of eq. (7) plus the soft joint-limit torque [Nm].
-        e_p: Position tracking error p - y [m], shape (3,).
-        e_o: Orientation error 2 log(Q conj(Q_d)) [rad], shape (3,).
-        p: Flange position [m]; Q: flange orientation [w, x, y, z].
-        reference: The DMP reference the torque tracked this tick.
-        avoidance: The avoidance signal (None when avoidance is off or the tick held).
-        flags: :class:`SafetyFlag` bits.
-        dmp_index: Index of the active DMP in the task sequence.
-        nullspace_column: 0-based column k* chosen for Z (-1 when unused).
-        goal: The active movement's position goal this tick [m] (moving for a conveyor goal).
-        obstacles_rejected: Obstacle observations rejected as a whole since the last reset (not an
-            ``Obstacles``, a bad time stamp, values beyond the physical bound, or a non-finite avoidance signal).
-    """
-
-    t: float
-    tau_cmd: FloatArray
-    tau_gravity: FloatArray
-    tau_task: FloatArray
-    tau_null: FloatArray
-    e_p: FloatArray
-    e_o: FloatArray
-    p: FloatArray
-    Q: FloatArray
-    reference: Reference
-    avoidance: AvoidanceSignal | None
-    flags: int
-    dmp_index: int
-    nullspace_column: int
-    goal: FloatArray
-    obstacles_rejected: int = 0
-
-    @property
-    def faulted(self) -> bool:
-        return bool(self.flags & SafetyFlag.FAULT)
 
 
 def _frozen(a: FloatArray) -> FloatArray:
@@ -136,6 +89,11 @@ class Controller:
             ``obstacle_inflation = "uncertainty"`` every accepted observation updates it and the avoidance sees its
             prediction to each tick's time, inflated by the uncertainty. ``None`` (or ``"age"``): the observation
             itself, aged (§7.3).
+        fused: Run each tick's arithmetic as one compiled call (:mod:`pliant.control.fused`, the same numbers
+            as the staged path); configurations it does not cover run staged (:attr:`fused_off_reason`).
+        reuse_outputs: With the fused tick, hand out views of one output buffer that the next :meth:`step`
+            overwrites (no array is allocated per tick: for loops that copy what they keep at once, a log, a
+            driver); ``False``: every :class:`ControlOutput` has arrays of its own.
 
     Raises:
         ConfigError: a bad control period, no DMP, or a goal list of the wrong length or with a malformed
@@ -152,6 +110,8 @@ class Controller:
         dt: float = 0.001,
         goals: Sequence[ArrayLike | MovingGoal | None] | None = None,
         estimator: EstimatorParams | None = EstimatorParams(),  # noqa: B008 (frozen, immutable)
+        fused: bool = True,
+        reuse_outputs: bool = False,
     ) -> None:
         if not 0.0 < dt <= 0.01:
             raise ConfigError(f"dt: expected a control period 0 < dt <= 0.01 s, got {dt}")
@@ -209,6 +169,10 @@ class Controller:
         self._tau_v = np.zeros(robot.dof)
         self._tau_jl = np.zeros(robot.dof)
         self._g_hold: FloatArray | None = None
+        self._reuse_outputs = reuse_outputs
+        #: Why the ticks run staged (``""``: fused).
+        self.fused_off_reason = unsupported(self) if fused else "fused=False"
+        self._fused = FusedTick(self) if not self.fused_off_reason else None
 
     @staticmethod
     def _fixed_goal(index: int, goal: ArrayLike | MovingGoal | None) -> FloatArray | MovingGoal | None:
@@ -218,6 +182,31 @@ class Controller:
             return as_array(goal, (3,), f"goals[{index}]")
         except PliantError as exc:
             raise ConfigError(str(exc)) from exc
+
+    def __getstate__(self) -> dict[str, object]:
+        """Copies and pickles leave the fused call's arena behind (its views would come back as separate arrays, no
+        longer shared with the stages); :meth:`__setstate__` builds a new one from the copied state."""
+        state = self.__dict__.copy()
+        state["_fused"] = None
+        return state
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        self.__dict__.update(state)
+        if not self.fused_off_reason:
+            self._fused = FusedTick(self)
+            self._fused.reuse_outputs = self._reuse_outputs
+
+    @property
+    def reuse_outputs(self) -> bool:
+        """The fused tick hands out views of one buffer, overwritten by the next :meth:`step` (see the class
+        arguments); a loop that copies each output at once may switch it on for its run."""
+        return self._reuse_outputs
+
+    @reuse_outputs.setter
+    def reuse_outputs(self, on: bool) -> None:
+        self._reuse_outputs = bool(on)
+        if self._fused is not None:
+            self._fused.reuse_outputs = self._reuse_outputs
 
     @property
     def dmp(self) -> VirtualDMP:
@@ -294,22 +283,27 @@ class Controller:
             if state is None:
                 raise ConfigError("Controller.step: call reset(state) with a valid state first")
             self.reset(state)
-        ref = self.dmp.reference
         # 1. State check (§7.1): a state the controller may use, or a hold.
         verdict = self.safety.check_state(state)
         flags = verdict.flags
         if verdict.state is None:
-            return self._hold(verdict, ref, flags)
+            return self._hold(verdict, self.dmp.reference, flags)
         t = verdict.state.t
-        # 2. Model update (§2.6).
-        kin = self.robot.update(verdict.state.q, verdict.state.dq)
-        self._g_hold = kin.g
-        # 3. Tracking errors of the DMP coupling (§4.1).
-        e_p = kin.p - ref.y
-        de_p = kin.twist[:3] - ref.dy
-        # 4. Obstacles (§7.3, §9): accept or reject this tick's observation; a new one updates the estimator; the
+        # 2. Obstacles (§7.3, §9): accept or reject this tick's observation; a new one updates the estimator; the
         # avoidance sees the estimate predicted to t and inflated by its uncertainty (or, without an estimator, the
         # observation in force, aged).
+        bits, view, arrived = self._obstacle_stage(obstacles, t)
+        flags |= bits
+        if self._fused is not None:
+            try:
+                return self._fused.step(verdict, flags, view, view.pause, arrived)
+            except Unfused:  # arrays the fused call could not take (nothing changed yet): this tick staged
+                pass
+        return self._staged(verdict, flags, view, arrived)
+
+    def _obstacle_stage(self, obstacles: Obstacles | None, t: float) -> tuple[int, ObstacleView, bool]:
+        """This tick's obstacle observation checked, aged or estimated: (flags, the view, it arrived now)."""
+        flags = 0
         arrived = False
         if obstacles is self._last_obstacles:  # the observation in force again (already accepted): it arrived now
             self._obstacles_received = t
@@ -326,6 +320,19 @@ class Controller:
             view = self.safety.predict_estimated(self.estimator, t)  # prediction + inflation: one kernel call
         else:
             view = self.safety.filter_obstacles(self._last_obstacles, t, self._obstacles_received)
+        return flags, view, arrived
+
+    def _staged(self, verdict: StateVerdict, flags: int, view: ObstacleView, arrived: bool) -> ControlOutput:
+        """The tick after the obstacle stage, each stage its own call (the readable reference of the fused path)."""
+        assert verdict.state is not None
+        ref = self.dmp.reference
+        t = verdict.state.t
+        # 3. Model update (§2.6).
+        kin = self.robot.update(verdict.state.q, verdict.state.dq)
+        self._g_hold = kin.g
+        # 4. Tracking errors of the DMP coupling (§4.1).
+        e_p = kin.p - ref.y
+        de_p = kin.twist[:3] - ref.dy
         flags |= view.flags
         pause = view.pause
         # 5. Avoidance (eqs. 6, 11-14; §6).
@@ -378,15 +385,16 @@ class Controller:
         # 8. DMP step (eqs. 1-4, 15; §3.8) with this tick's goal, unless paused or faulted.
         index = self.index
         if callable(self.goals[index]):
-            goal, goal_p, dgoal_p, bits = self._moving_goal(t)
-            flags |= bits
+            goal, goal_p, dgoal_p, reason = self._goal_now(t)
+            if reason:
+                flags |= _GOAL_NONFINITE | self.safety.latch(reason)
         else:
             goal, goal_p, dgoal_p = self.dmp.goal_p, None, None
         if not (pause or flags & _FAULT):
             if self.steering is not None:
                 z = ref.dy * ref.time_scale  # τ ẏ: the scaled velocity the steering term turns
                 self.dmp.set_acceleration_coupling(steering_acceleration(ref.y, z, view.obstacles, self.steering))
-            e_tau = self._time_scaling_error(kin, e_p)
+            e_tau = self._time_scaling_error(kin.q, kin.J, kin.M, e_p)
             flags |= self._advance(t, kin.p, e_p, de_p, v_obs, goal, goal_p, dgoal_p, e_tau)
         else:  # a paused DMP does not catch up the paused time when it resumes (_dmp_dt)
             self._t_dmp = t
@@ -424,8 +432,9 @@ class Controller:
             self._last_obstacles, self._obstacles_received = self._previous
         return _DROPPED
 
-    def _moving_goal(self, t: float) -> tuple[FloatArray, FloatArray | None, FloatArray | None, int]:
-        """(goal for the output, goal_p and dgoal_p for the DMP, flags) of the active moving goal at ``t``."""
+    def _goal_now(self, t: float) -> tuple[FloatArray, FloatArray | None, FloatArray | None, str]:
+        """(goal for the output, goal_p and dgoal_p for the DMP, why it failed) of the active moving goal at ``t``
+        (the caller latches the failure)."""
         source = self.goals[self.index]
         assert callable(source)
         g_raw: object = None
@@ -441,9 +450,8 @@ class Controller:
             error = f"beyond the physical bound of {bound:g} m (or m/s)"
             g = None
         if g is None or dg is None:
-            reason = f"non-finite or malformed goal at t={t}: {error or (g_raw, dg_raw)}"
-            return self.dmp.goal_p, None, None, _GOAL_NONFINITE | self.safety.latch(reason)
-        return g, g, dg, 0
+            return self.dmp.goal_p, None, None, f"non-finite or malformed goal at t={t}: {error or (g_raw, dg_raw)}"
+        return g, g, dg, ""
 
     def _advance(
         self,
@@ -456,29 +464,46 @@ class Controller:
         goal_p: FloatArray | None,
         dgoal_p: FloatArray | None,
         e_tau: FloatArray | None = None,
+        dt: float | None = None,
     ) -> int:
         """Step the DMP and start the next movement when this one is done; returns flags (a latched fault).
 
-        ``e_tau`` (default ``e_p``) sets the time scaling τ (eq. 4; docs/algorithm.md §3.9).
+        ``e_tau`` (default ``e_p``) sets the time scaling τ (eq. 4; docs/algorithm.md §3.9); ``dt`` the step
+        (default: the measured time since the last step, :meth:`_dmp_dt`).
         """
         try:
-            self.dmp.step(self._dmp_dt(t), e_p, de_p, v_obs, goal_p=goal_p, dgoal_p=dgoal_p, e_tau=e_tau)
+            step = self._dmp_dt(t) if dt is None else dt
+            self.dmp.step(step, e_p, de_p, v_obs, goal_p=goal_p, dgoal_p=dgoal_p, e_tau=e_tau)
         except PliantError as exc:  # never let bad data escape the control step: hold instead
             return self.safety.latch(f"DMP step rejected its input at t={t}: {exc}")
+        return self._next_movement(t, p, goal)
+
+    def _stepped(self, t: float, p: FloatArray, goal: FloatArray, code: int, dt: float) -> int:
+        """After the fused call stepped the DMP (its return ``code``): what :meth:`_advance` does after its step."""
+        try:
+            self.dmp._after_external_step(code, dt)
+        except PliantError as exc:  # the kernel rejected the input (the state is unchanged): hold instead
+            return self.safety.latch(f"DMP step rejected its input at t={t}: {exc}")
+        return self._next_movement(t, p, goal)
+
+    def _next_movement(self, t: float, p: FloatArray, goal: FloatArray) -> int:
+        """Start the next movement when this one is done; returns flags (a latched fault)."""
         try:
             self._advance_task(t, p, goal)
         except Exception as exc:  # the next movement's goal callable, or a bad goal for its reset
             return _GOAL_NONFINITE | self.safety.latch(f"starting movement {self.index + 1} failed at t={t}: {exc!r}")
         return 0
 
-    def _dmp_dt(self, t: float) -> float:
+    def _dmp_dt(self, t: float, commit: bool = True) -> float:
         """The DMP's integration step [s]: the measured time since its last step (catalogue #23).
 
         A late or early cycle (jitter) or one after lost packets moves the reference by the time that passed, so the
         path keeps its timing; the nominal period when the cycle was on time (to 1 ns: nominal runs stay
         bit-identical), at most ``max_missed_cycles + 1`` periods (more latches a fault first).
         """
-        last, self._t_dmp = self._t_dmp, t
+        last = self._t_dmp
+        if commit:
+            self._t_dmp = t
         if last is None:
             return self.dt
         elapsed = t - last
@@ -486,7 +511,7 @@ class Controller:
             return self.dt
         return min(elapsed, (self.safety.params.max_missed_cycles + 1) * self.dt)
 
-    def _time_scaling_error(self, kin: Kinematics, e_p: FloatArray) -> FloatArray:
+    def _time_scaling_error(self, q: FloatArray, J: FloatArray, M: FloatArray, e_p: FloatArray) -> FloatArray:
         """``e_p`` less the part the soft joint-limit torque explains (docs/algorithm.md §3.9); ``e_p`` when none.
 
         The torque counts in full in the outer half of the band and fades to nothing at the limit (near the stop the
@@ -498,9 +523,9 @@ class Controller:
         if not (self.params.discount_own_torques and self._jl_margin > 0.0 and self._tau_jl.any()):
             return e_p
         lo, hi = self.robot.position_limits
-        tau_own = explained_torque(self._tau_jl, kin.q, lo, hi, self._jl_margin)
+        tau_own = explained_torque(self._tau_jl, q, lo, hi, self._jl_margin)
         try:
-            e_own = own_error(kin.J, kin.M, tau_own, self.params.stiffness[:3])
+            e_own = own_error(J, M, tau_own, self.params.stiffness[:3])
         except np.linalg.LinAlgError:
             return e_p
         return time_scaling_error(e_p, e_own)

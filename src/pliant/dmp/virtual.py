@@ -279,8 +279,20 @@ class VirtualDMP:
     @property
     def reference(self) -> Reference:
         """The current reference (the one the controller uses this tick)."""
-        assert self._ref is not None  # set in __init__ by reset()
+        if self._ref is None:  # stepped by the fused control tick: built when asked for
+            self._ref = self._make_ref()
         return self._ref
+
+    def _after_external_step(self, code: int, dt: float) -> None:
+        """The fused control tick stepped the state vector in place with :func:`~pliant.dmp._kernels.dmp_step`
+        (its return ``code``): forget the old reference; warn or raise as :meth:`step` does.
+
+        Raises:
+            ShapeError, NonFiniteError, ConfigError: the kernel rejected its input (the state is unchanged).
+        """
+        self._ref = None
+        if code:
+            self._handle(code, dt)
 
     def set_acceleration_coupling(self, p: FloatArray) -> None:
         """An acceleration coupling ``p`` (3,) [m] added to the transformation system, ``τ ż = ... + p``, from the

@@ -132,6 +132,12 @@ class ObstacleEstimator:
         self.fast_frames = 0
         self.reset()
 
+    def __setstate__(self, state: dict[str, object]) -> None:
+        """A copy (``copy.deepcopy``, pickle) gets its arrays as separate copies, no longer views of its kernels'
+        workspace: lay them out again from the copied values, or the copy would predict from a frozen state."""
+        self.__dict__.update(state)
+        self._build(np.array(self._state), np.array(self._est.sizes), self._rot)
+
     @property
     def outliers(self) -> int:
         return int(self._counts[0])

@@ -169,6 +169,7 @@ class Perception:
         self._det_b: BoolArray = np.zeros(0, dtype=bool)
         self._started = False
         self._all_detected = True
+        self._n_noise_rows = self._n_box = 0
         # Scripted events, in time order: (time, perceived rows in the outlier row order, displacement).
         self._events: deque[tuple[float, tuple[int, ...], FloatArray]] = deque()
         self._n_out_rows = 0
@@ -193,6 +194,7 @@ class Perception:
             np.flatnonzero(b).astype(np.int64),
         )
         ns, nc, nb = int(s.sum()), int(c.sum()), int(b.sum())
+        self._n_noise_rows, self._n_box = ns + 2 * nc, nb  # the rows each frame draws noise for
         self._zero_v = (np.zeros((ns, 3)), np.zeros((nc, 3)), np.zeros((nb, 3)))
         self._check_targets(
             {"sphere": truth.n_spheres, "capsule": truth.n_capsules, "box": truth.n_boxes},
@@ -298,14 +300,13 @@ class Perception:
         self.frames_taken += 1
         m = self.model
         # Noise is drawn for every frame, kept or not, so the noise stream does not depend on the drops.
-        rows = int(self._det_s.sum()) + 2 * int(self._det_c.sum())
+        rows, n_box = self._n_noise_rows, self._n_box  # detected sphere centres + capsule endpoints; boxes
         noise = self._rng.standard_normal((rows, 3)) * m.noise_std if m.noise_std > 0.0 else None
-        n_box = int(self._det_b.sum())
         box_noise = self._rng_box.standard_normal((n_box, 3)) * m.noise_std if m.noise_std > 0.0 and n_box else None
         jump = self._jumps(t)
         delay = self._delay()
         lost = m.dropout > 0.0 and self._rng.random() < m.dropout
-        if lost or m.in_blackout(t):
+        if lost or (m.blackouts and m.in_blackout(t)):
             self.frames_dropped += 1
             return None
         return self._frame(t, truth, noise, box_noise, jump, delay)

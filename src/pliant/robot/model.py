@@ -168,6 +168,13 @@ class RobotModel:
         cover = CapsuleCover(A, B, J_A, J_B, self.capsule_radius, self.capsule_weight)
         return Kinematics(q, dq, origins[n].copy(), Q, R, J, M, g, origins, cover, nle)
 
+    def mass_and_gravity(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``M(q)`` incl. armature [kg m^2] (n, n) and ``g(q)`` [Nm] (n,), fresh C-ordered arrays (Pinocchio's CRBA
+        and RNEA; the fused control tick's dynamics, :meth:`update` computes the same). ``q``: finite (n,) float64."""
+        return pin.crba(self.pin_model, self.pin_data, q).copy(), pin.computeGeneralizedGravity(
+            self.pin_model, self.pin_data, q
+        ).copy()
+
     def _raise_bad_state(self, q: FloatArray, dq: FloatArray) -> None:
         n = self.dof
         as_array(q, (n,), "q")

@@ -8,37 +8,19 @@ import numpy as np
 from pliant._types import FloatArray
 from pliant.scenarios.build import ScenarioSetup, build
 from pliant.scenarios.config import ScenarioConfig
+from pliant.scenarios.world import ScenarioWorld
 from pliant.sim.log import RunLog
-from pliant.sim.loop import WorldFn, WorldSample, run_closed_loop
+from pliant.sim.loop import WorldFn, run_closed_loop
 
 
 def scenario_world(setup: ScenarioSetup) -> WorldFn:
     """The scenario's world, ``t -> WorldSample``: true obstacles, what perception delivers, chassis, push.
 
     The perception model keeps state (its sample clock, latency queue and random stream): call the returned
-    function once per control tick, in time order, after ``setup.scene.reset()``.
+    function once per control tick, in time order, after ``setup.scene.reset()``. The scripted truth of the
+    plant's tick times is tabulated ahead (:class:`~pliant.scenarios.world.ScenarioWorld`).
     """
-    cfg, scene = setup.config, setup.scene
-    conv = cfg.conveyor
-    chassis0 = np.array(conv.start, dtype=float).reshape(1, 3) if conv is not None else None
-    belt = np.array(conv.velocity, dtype=float).reshape(1, 3) if conv is not None else None
-    pushes = [(p.start, p.end, np.array(p.force, dtype=float)) for p in cfg.pushes]
-
-    def world(t: float) -> WorldSample:
-        truth = scene.truth(t)
-        boxes = chassis0 + belt * t if chassis0 is not None and belt is not None else None
-        return WorldSample(scene.perceived(t, truth), truth, boxes, _push(pushes, t))
-
-    return world
-
-
-def _push(pushes: list[tuple[float, float, FloatArray]], t: float) -> FloatArray | None:
-    """The sum of the pushes active at ``t`` [N] (start <= t < end), or None."""
-    force = None
-    for start, end, f in pushes:
-        if start <= t < end:
-            force = f if force is None else force + f
-    return force
+    return ScenarioWorld(setup)
 
 
 def run_config(

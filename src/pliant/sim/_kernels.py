@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import math
+
+import numpy as np
 from numba import njit
+
+from pliant.geometry.distances import capsule_sphere_witness
 
 
 @njit(cache=True)
@@ -23,3 +28,144 @@ def geom_capsule_endpoints(geom_xpos, geom_xmat, geom_ids, half_lengths, A, B): 
             axis = geom_xmat[g, 3 * r + 2]
             A[i, r] = geom_xpos[g, r] - h * axis
             B[i, r] = geom_xpos[g, r] + h * axis
+
+
+@njit(cache=True)
+def _min_into(x, m):  # pragma: no cover - jitted
+    """``min(m, x)`` as numpy's ``min`` reduces: a NaN wins."""
+    if x != x or x < m:
+        return x
+    return m
+
+
+@njit(cache=True)
+def record_truth(
+    i,
+    geom_xpos,
+    geom_xmat,
+    xpos,
+    qpos,
+    mocap_pos,
+    mocap_quat,
+    cap,
+    half,
+    radius,
+    centers,
+    radii,
+    phys_slot,
+    phys_body,
+    elbow_body,
+    has_plane,
+    forces,
+    floor,
+    A,
+    B,
+    dist,
+    out_true,
+    out_obst,
+    out_table,
+    out_centers,
+    out_radii,
+    out_elbow,
+    out_force,
+    out_table_force,
+    out_qpos,
+    out_mpos,
+    out_mquat,
+):  # pragma: no cover - jitted
+    """Tick ``i`` of the ground truth's sphere-only measurement, written into the log's rows ``[i]``.
+
+    The arithmetic of :meth:`pliant.sim.ground_truth.GroundTruth.measure` for spheres (and the workbench), in
+    one call instead of a dozen numpy operations: the capsule endpoints from MuJoCo's geom frames, the sphere
+    centres (a physical body's where its springs carried it), the signed capsule-sphere distances of
+    :func:`pliant.geometry.distances.capsule_sphere_distance_unchecked` (``capsule_sphere_witness`` with no
+    previous normal), their minima per capsule and per obstacle, the table clearance (``has_plane``), the elbow,
+    the contact forces ``forces`` (P,) and ``floor`` computed by the caller, and the scene's pose.
+    """
+    geom_capsule_endpoints(geom_xpos, geom_xmat, cap, half, A, B)
+    n_c, n_s = cap.shape[0], centers.shape[0]
+    if n_s and n_c:
+        for j in range(n_s):
+            for r in range(3):
+                out_centers[i, j, r] = centers[j, r]
+            out_radii[i, j] = radii[j]
+        for p in range(phys_slot.shape[0]):
+            for r in range(3):
+                out_centers[i, phys_slot[p], r] = xpos[phys_body[p], r]
+        c = out_centers[i]
+        for a in range(n_c):
+            for j in range(n_s):
+                _, delta, _, _, _ = capsule_sphere_witness(
+                    A[a, 0], A[a, 1], A[a, 2], B[a, 0], B[a, 1], B[a, 2], c[j, 0], c[j, 1], c[j, 2], 0.0, 0.0, 0.0
+                )
+                dist[a, j] = delta - radius[a] - radii[j]
+        for a in range(n_c):
+            m = dist[a, 0]
+            for j in range(1, n_s):
+                m = _min_into(dist[a, j], m)
+            out_true[i, a] = m
+        for j in range(n_s):
+            m = dist[0, j]
+            for a in range(1, n_c):
+                m = _min_into(dist[a, j], m)
+            out_obst[i, j] = m
+    if has_plane and n_c:
+        m = _min_into(B[0, 2], A[0, 2]) - radius[0]  # np.minimum(A, B): a NaN wins
+        for a in range(1, n_c):
+            m = _min_into(_min_into(B[a, 2], A[a, 2]) - radius[a], m)
+        out_table[i] = m
+    for r in range(3):
+        out_elbow[i, r] = xpos[elbow_body, r]
+    for p in range(forces.shape[0]):
+        out_force[i, p] = forces[p]
+    out_table_force[i] = floor
+    out_qpos[i] = qpos
+    out_mpos[i] = mocap_pos
+    out_mquat[i] = mocap_quat
+
+
+@njit(cache=True)
+def tissue_clear(
+    geom_xpos, geom_xmat, cap, half, rc, sphere_geoms, rs, prev, margin, xfrc, cap_body, body_ids, forces, links
+):  # pragma: no cover - jitted
+    """The tissue contact's step when no body sphere is near a robot capsule (``TissueContact.apply``'s no-hit case).
+
+    Returns False, changing nothing, when a sphere overlaps a capsule or comes within ``margin`` [m] of one (the
+    overlap is computed here with other rounding than numpy's, so only a clear gap decides), or when an overlap
+    of the previous step is remembered: the caller then runs the full contact model. Otherwise it does what the
+    full model does without a hit: zero the bodies' and the capsules' links' applied wrenches, the forces and
+    the contact links, and forget the previous overlaps (NaN); returns True.
+    """
+    for i in range(sphere_geoms.shape[0]):
+        for k in range(cap.shape[0]):
+            if prev[i, k] == prev[i, k]:
+                return False
+        g = sphere_geoms[i]
+        for k in range(cap.shape[0]):
+            c = cap[k]
+            ab2, dot = 0.0, 0.0
+            for r in range(3):
+                axis = geom_xmat[c, 3 * r + 2] * half[k]
+                a = geom_xpos[c, r] - axis
+                ab = 2.0 * axis
+                ab2 += ab * ab
+                dot += (geom_xpos[g, r] - a) * ab
+            s = dot / ab2 if ab2 > 0.0 else 0.0
+            s = min(max(s, 0.0), 1.0)
+            d2 = 0.0
+            for r in range(3):
+                axis = geom_xmat[c, 3 * r + 2] * half[k]
+                a = geom_xpos[c, r] - axis
+                v = geom_xpos[g, r] - (a + s * 2.0 * axis)
+                d2 += v * v
+            if rs[i] + rc[k] - math.sqrt(d2) > -margin:
+                return False
+    for k in range(cap_body.shape[0]):
+        xfrc[cap_body[k], :] = 0.0
+    for i in range(body_ids.shape[0]):
+        xfrc[body_ids[i], :] = 0.0
+        forces[i] = 0.0
+        links[i] = -1
+        for k in range(cap.shape[0]):
+            prev[i, k] = np.nan
+    return True

@@ -7,7 +7,8 @@ Data flows one way, as values. Each control period at time t:
 2. the sim layer applies it: :meth:`GroundTruth.place` moves the obstacle bodies, the plant holds the push;
 3. the controller computes the torque from the state read now, the plant steps ``control_dt``;
 4. :func:`record_tick` writes the tick into the log, and the ground truth's measurement of the new physics
-   state (:meth:`GroundTruth.measure`, returned as values) is stored beside it.
+   state (:meth:`GroundTruth.measure`'s values) is written beside it (:class:`~pliant.sim.truth_record.TruthRecorder`:
+   one compiled call into the log's rows).
 
 Nothing writes into the plant's MuJoCo data but the sim layer, and nothing reaches back into the loop.
 """
@@ -16,7 +17,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from tqdm import tqdm
@@ -29,14 +30,15 @@ from pliant.geometry.obstacles import Obstacles
 from pliant.sim.ground_truth import GroundTruth
 from pliant.sim.log import RunLog
 from pliant.sim.plant import MuJoCoPlant
+from pliant.sim.truth_record import TruthRecorder
 
 _NO_PUSH = np.zeros(3)
 _NO_PUSH.setflags(write=False)
 
 
-@dataclass(frozen=True, slots=True)
-class WorldSample:
-    """The world at one control tick, as values (a function of time alone makes it).
+class WorldSample(NamedTuple):
+    """The world at one control tick, as values (a function of time alone makes it; a named tuple: one is made
+    per tick, and a tuple costs a fifth of a frozen dataclass).
 
     Attributes:
         seen: What perception delivers to the controller now; ``None``: no new observation this tick.
@@ -96,6 +98,34 @@ def run_closed_loop(
     bar = tqdm(total=n_ticks, desc=desc, unit="tick", disable=not progress, mininterval=0.5, leave=False)
     wall = time.perf_counter()
     empty = WorldSample()
+    reuse, controller.reuse_outputs = controller.reuse_outputs, True  # record_tick copies each output at once
+    try:
+        _loop(controller, plant, n_ticks, world, ground_truth, log, bar, empty, stop_when_done, deadline, desc)
+    finally:
+        controller.reuse_outputs = reuse
+    bar.update(log.length - bar.n)  # the remainder below 500 (a run stopped when done ends short of total)
+    bar.close()
+    log.meta["wall_time_s"] = time.perf_counter() - wall
+    log.meta["warnings"] = plant.warnings()
+    log.meta["real_time_factor"] = log.length * plant.control_dt / max(log.meta["wall_time_s"], 1e-9)
+    return log.finish()
+
+
+def _loop(
+    controller: Controller,
+    plant: MuJoCoPlant,
+    n_ticks: int,
+    world: WorldFn | None,
+    ground_truth: GroundTruth | None,
+    log: RunLog,
+    bar: tqdm,
+    empty: WorldSample,
+    stop_when_done: bool,
+    deadline: float | None,
+    desc: str,
+) -> None:
+    """The ticks of :func:`run_closed_loop`."""
+    recorder = TruthRecorder(ground_truth, plant, log.channels) if ground_truth is not None else None
     for k in range(n_ticks):
         state = plant.read()
         sample = world(state.t) if world is not None else empty
@@ -107,8 +137,8 @@ def run_closed_loop(
         out = controller.step(state, sample.seen)
         plant.send(out.tau_cmd)
         record_tick(log, k, out, state, push)
-        if truth is not None and ground_truth is not None:
-            store(log, k, ground_truth.measure(plant, truth))
+        if truth is not None and recorder is not None:
+            recorder.record(k, truth)  # GroundTruth.measure's values, straight into the log's rows
         if (k + 1) % 500 == 0:
             bar.update(500)
             if deadline is not None and time.perf_counter() > deadline:
@@ -116,12 +146,6 @@ def run_closed_loop(
                 raise RunTimeout(f"{desc}: expected to end within its wall-clock limit, stopped at t = {state.t:.2f} s")
         if stop_when_done and controller.done:
             break
-    bar.update(log.length - bar.n)  # the remainder below 500 (a run stopped when done ends short of total)
-    bar.close()
-    log.meta["wall_time_s"] = time.perf_counter() - wall
-    log.meta["warnings"] = plant.warnings()
-    log.meta["real_time_factor"] = log.length * plant.control_dt / max(log.meta["wall_time_s"], 1e-9)
-    return log.finish()
 
 
 def record_tick(log: RunLog, i: int, out: ControlOutput, state: RobotState, push: FloatArray) -> None:

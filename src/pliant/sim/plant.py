@@ -39,10 +39,18 @@ class MuJoCoPlant:
         self._q_index: slice | np.ndarray = slice(0, n_j) if np.array_equal(self.qadr, np.arange(n_j)) else self.qadr
         self._v_index: slice | np.ndarray = slice(0, n_j) if np.array_equal(self.vadr, np.arange(n_j)) else self.vadr
         self.n = len(joint_names)
+        # Views of MuJoCo's arrays, made once (each ``data.qpos`` access makes a new array object): the robot's
+        # qpos and qvel when its joints come first, and its motor commands.
+        qi, vi = self._q_index, self._v_index
+        self._views = (
+            (self.data.qpos[qi], self.data.qvel[vi]) if isinstance(qi, slice) and isinstance(vi, slice) else None
+        )
+        self._ctrl = self.data.ctrl[: self.n]
         self._flange_site = model.site(FLANGE_SITE).id
         self._flange_body = int(model.site_bodyid[self._flange_site])
         self._force = np.zeros(3)
         self._pushing = False
+        self._given: object = None  # the last force passed to push_flange if read-only (skipped when passed again)
         self._jac = np.zeros((3, model.nv))
         #: The tissue contact of the scene's body regions (:mod:`pliant.sim.tissue`), set by ``SimCell.make_plant``:
         #: its forces are recomputed before every physics step.
@@ -67,12 +75,15 @@ class MuJoCoPlant:
 
     def read(self) -> RobotState:
         d = self.data
+        if self._views is not None:  # the robot's joints first: copies of the views made once
+            q, dq = self._views
+            return RobotState(float(d.time), q.copy(), dq.copy())
         return RobotState(float(d.time), d.qpos[self._q_index].copy(), d.qvel[self._v_index].copy())
 
     def send(self, tau: FloatArray) -> None:
         """Apply ``tau`` [Nm] for one control period (zero-order hold) and step the physics."""
         d = self.data
-        d.ctrl[: self.n] = tau
+        self._ctrl[:] = tau
         if self._pushing:
             mujoco.mj_jacSite(self.model, d, self._jac, None, self._flange_site)
             d.qfrc_applied[:] = self._jac.T @ self._force
@@ -86,7 +97,11 @@ class MuJoCoPlant:
 
     def push_flange(self, force: ArrayLike) -> None:
         """An external force [N] (world frame) at the flange point, held until changed (zeros: release)."""
+        if force is self._given:  # the same read-only array as last time (the loop's "no push"): unchanged
+            return
         f = np.asarray(force, dtype=float)
+        frozen = isinstance(force, np.ndarray) and force.base is None and not force.flags.writeable
+        self._given = force if frozen else None
         if np.array_equal(f, self._force):
             return
         self._force = f.copy()

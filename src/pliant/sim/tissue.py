@@ -33,6 +33,10 @@ import mujoco
 import numpy as np
 
 from pliant._types import FloatArray
+from pliant.sim._kernels import tissue_clear
+
+#: A gap below which :meth:`TissueContact.apply` runs its full contact model [m] (above it, nothing touches).
+_CLEAR_MARGIN = 1e-6
 
 
 @dataclass(frozen=True, slots=True)
@@ -92,6 +96,10 @@ class TissueContact:
         self.points = np.full((len(self.bodies), 3), np.nan)
         self.normals = np.full((len(self.bodies), 3), np.nan)
         self.links = np.full(len(self.bodies), -1, dtype=np.intp)
+        self._sphere_geoms = np.array([b.geom_id for b in self.bodies], dtype=np.intp)
+        self._body_ids = np.array([b.body_id for b in self.bodies], dtype=np.intp)
+        self._data: mujoco.MjData | None = None
+        self._views: tuple[FloatArray, FloatArray, FloatArray] = ()  # type: ignore[assignment]
 
     def reset(self) -> None:
         """Forget the overlaps of the previous step (call after a state reset)."""
@@ -103,6 +111,15 @@ class TissueContact:
 
     def apply(self, data: mujoco.MjData) -> FloatArray:
         """Write this step's tissue forces into ``data.xfrc_applied`` (positions current); return :attr:`forces`."""
+        if data is not self._data:  # views of this data's arrays, made once (each attribute access makes one)
+            self._data = data
+            self._views = (data.geom_xpos, data.geom_xmat, data.xfrc_applied)
+        xpos, xmat, xfrc = self._views
+        if tissue_clear(
+            xpos, xmat, self._cap, self._half, self._rc, self._sphere_geoms, self._rs, self._prev, _CLEAR_MARGIN,
+            xfrc, self._cap_body, self._body_ids, self.forces, self.links,
+        ):  # fmt: skip
+            return self.forces  # every sphere clear of every capsule: one compiled call, the same outcome
         data.xfrc_applied[self._cap_body] = 0.0
         for b in self.bodies:
             data.xfrc_applied[b.body_id] = 0.0

@@ -1,0 +1,34 @@
+"""Fast constructors of frozen, slotted dataclasses for the records a control tick hands out.
+
+A frozen dataclass's ``__init__`` sets each field through ``object.__setattr__`` (~70 ns a field: 1.8 µs for a
+``ControlOutput``, a tenth of the fused tick). The constructor made here writes the slots through their member
+descriptors instead (the same object, ~3x faster); it takes every field positionally and checks nothing, so it is
+for the library's own hot paths, which build the records from values of the right types.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from typing import Any, TypeVar
+
+T = TypeVar("T")
+
+
+def slot_constructor(cls: type[T]) -> Callable[..., T]:
+    """``make(*values) -> cls`` with one positional argument per field, in field order.
+
+    Raises:
+        TypeError: ``cls`` is not a dataclass with ``__slots__``.
+    """
+    if not dataclasses.is_dataclass(cls) or not hasattr(cls, "__slots__"):
+        raise TypeError(f"expected a slotted dataclass, got {cls!r}")
+    names = [f.name for f in dataclasses.fields(cls)]
+    namespace: dict[str, Any] = {"_new": object.__new__, "_cls": cls}
+    namespace.update({f"_set_{n}": getattr(cls, n).__set__ for n in names})
+    body = "".join(f"    _set_{n}(o, {n})\n" for n in names)
+    # generated like dataclasses' own __init__: one assignment per field, no loop
+    exec(f"def make({', '.join(names)}):\n    o = _new(_cls)\n{body}    return o\n", namespace)
+    make: Callable[..., T] = namespace["make"]
+    make.__doc__ = f"A {cls.__name__} from all of its fields, positionally (unchecked)."
+    return make

@@ -1,0 +1,83 @@
+"""``pliant warmup``: compile every numba kernel the shipped scenarios use into numba's on-disk cache.
+
+The kernels are ``@njit(cache=True)`` and compile lazily, on their first call, for the argument types of that call:
+with an empty cache the first ``pliant run`` spends ~30 s compiling before its first control tick. Warm-up runs the
+real code paths instead of a list of kernels: it builds each shipped scenario (``pliant list``, or those named
+with ``--only``) and runs a few control ticks of its closed loop (perception, estimator, controller, physics,
+ground truth, logging), so a kernel added to any of them is covered without being named here. ``--campaign`` also
+runs the comparison campaign's controller variants (docs/campaigns.md) on S1.
+
+It is idempotent: with a warm cache every kernel is loaded, nothing is compiled, and it takes a few seconds (the
+imports and the scenario builds). The cache is numba's: next to the installed sources (``__pycache__``), or in
+``NUMBA_CACHE_DIR`` when that is set; a cache filled by one installation is not used by another.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Sequence
+
+#: Control ticks per item: enough for the perception's first samples (30 Hz sensors: two) and the estimator's
+#: track start and update paths.
+DEFAULT_TICKS = 50
+
+
+def items(only: Sequence[str] = (), campaign: bool = False) -> list[tuple[str, str, tuple[str, ...]]]:
+    """The warm-up runs: (label, scenario, overrides), the shipped scenarios (or ``only``) first.
+
+    Raises:
+        ScenarioError: a name in ``only`` that is neither a shipped scenario nor a scenario file.
+    """
+    from pliant.scenarios import registry
+
+    specs = list(only) if only else registry.names()
+    for spec in specs:
+        registry.load(spec)  # an unknown name or a bad file fails here, before anything runs
+    runs: list[tuple[str, str, tuple[str, ...]]] = [(spec, spec, ()) for spec in specs]
+    if campaign:
+        from pliant.campaign.controllers import VARIANTS
+
+        base = specs[0] if only else "s1_three_spheres"
+        runs += [(f"{base} + controller {v.name}", base, v.overrides) for v in VARIANTS.values() if v.overrides]
+    return runs
+
+
+def warm(spec: str, overrides: Sequence[str] = (), ticks: int = DEFAULT_TICKS) -> int:
+    """Build the scenario ``spec`` and run ``ticks`` control ticks of its closed loop; returns the ticks run."""
+    from pliant.scenarios import registry
+    from pliant.scenarios.runner import run_config
+
+    config = registry.load(spec, overrides)
+    short = registry.load(spec, [*overrides, f"duration={ticks * config.plant.control_dt!r}"])
+    log, _ = run_config(short)
+    return int(log.length)
+
+
+def cache_location() -> str:
+    """Where numba writes its cache: ``NUMBA_CACHE_DIR``, or next to the sources."""
+    from numba.core import config
+
+    where = getattr(config, "CACHE_DIR", "")
+    return str(where) if where else "next to the installed sources (__pycache__)"
+
+
+def warmup(
+    only: Sequence[str] = (),
+    *,
+    ticks: int = DEFAULT_TICKS,
+    campaign: bool = False,
+    progress: Callable[[str], None] | None = print,
+) -> float:
+    """Run every warm-up item (:func:`items`), one progress line each; returns the total wall time [s]."""
+    start = time.perf_counter()
+    runs = items(only, campaign)
+    say = progress if progress is not None else (lambda line: None)
+    say(f"pliant warmup: {len(runs)} item(s), {ticks} control ticks each; numba cache: {cache_location()}")
+    width, digits = max(len(label) for label, _, _ in runs), len(str(len(runs)))
+    for i, (label, spec, overrides) in enumerate(runs, 1):
+        t0 = time.perf_counter()
+        warm(spec, overrides, ticks)
+        say(f"  [{i:{digits}d}/{len(runs)}] {label:{width}s} {time.perf_counter() - t0:6.1f} s")
+    total = time.perf_counter() - start
+    say(f"pliant warmup: done in {total:.1f} s")
+    return total

@@ -1,0 +1,94 @@
+"""``pliant warmup`` (fills numba's cache by running the shipped scenarios briefly) and ``pliant bench``'s table
+with its bare ``mj_step`` yardstick. Tiny tick counts: these check the commands, not their speed (BENCHMARKS.md)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+from pliant import benchmark, warmup
+from pliant.cli import main
+from pliant.scenarios import registry
+
+
+def test_warmup_runs_each_item_and_reports_it(capsys):
+    assert main(["warmup", "--only", "s1_three_spheres", "--ticks", "3"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("pliant warmup: 1 item(s), 3 control ticks each; numba cache: ")
+    assert "[1/1] s1_three_spheres" in lines[1] and lines[1].rstrip().endswith(" s")
+    assert lines[-1].startswith("pliant warmup: done in ")
+
+
+def test_the_warmup_command_exits_0_and_is_quiet_with_quiet():
+    env = dict(os.environ, MUJOCO_GL="egl", MPLBACKEND="Agg")
+    done = subprocess.run(
+        [sys.executable, "-m", "pliant", "warmup", "--only", "s1_three_spheres", "--ticks", "2", "--quiet"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stdout == ""
+
+
+def test_the_items_are_the_shipped_scenarios_and_the_campaign_variants():
+    assert [label for label, _, _ in warmup.items()] == registry.names()
+    runs = warmup.items(["s2_elbow"], campaign=True)
+    assert runs[0] == ("s2_elbow", "s2_elbow", ())
+    assert {spec for _, spec, _ in runs} == {"s2_elbow"} and len(runs) > 2
+    assert all(overrides for _, _, overrides in runs[1:])
+
+
+def test_warm_runs_the_requested_ticks():
+    assert warmup.warm("s1_three_spheres", ["controller.use_avoidance=false"], ticks=4) == 4
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["warmup", "--only", "nope"], "unknown scenario 'nope'"),
+        (["warmup", "--ticks", "0"], "--ticks: expected an integer >= 1, got 0"),
+        (["bench", "--loop-duration", "0"], "--loop-duration: expected a time > 0 s, got 0.0"),
+    ],
+)
+def test_bad_input_is_refused_before_anything_runs(capsys, monkeypatch, argv, message):
+    from pliant.scenarios import runner
+
+    def tripwire(*args, **kwargs):
+        raise AssertionError("bad input reached the simulation")
+
+    monkeypatch.setattr(runner, "run_config", tripwire)
+    monkeypatch.setattr(benchmark, "measure", tripwire)
+    try:
+        code = main(argv)
+    except SystemExit as exc:
+        code = exc.code
+    assert code == 2
+    assert message in capsys.readouterr().err
+
+
+def test_bench_prints_every_figure_in_mj_step_medians_and_writes_json(capsys, tmp_path):
+    out = tmp_path / "bench.json"
+    args = ["bench", "--ticks", "3", "--spheres", "2", "--loop-duration", "0.01", "--json", str(out)]
+    assert main(args) == 0
+    text = capsys.readouterr().out
+    head, *rows = text.split("\n\n")[0].splitlines()
+    assert "x mj_step" in head and "p99 x mj_step" in head
+    assert rows[0].startswith(benchmark.MJ_STEP_ROW)
+    assert float(rows[0].split()[-2]) == 1.0  # the yardstick in its own unit
+    assert len(rows) == 17 and all(len(row[58:].split()) == 4 for row in rows)  # median, p99 and both ratios
+    loops = text.split("\n\n")[1].splitlines()
+    assert "x mj_step" in loops[0] and len(loops) == 4 and loops[-1].startswith("s1_three_spheres")
+    data = json.loads(out.read_text())
+    assert data["mj_step"]["x_mj_step"] == 1.0 and len(data["ticks"]) == 16 and len(data["closed_loops"]) == 3
+    step = data["mj_step"]["median_us"]
+    for row in data["ticks"]:
+        assert row["x_mj_step"] == pytest.approx(row["median_us"] / step)
+    for loop in data["closed_loops"]:
+        assert loop["real_time_factor"] > 0 and loop["x_mj_step"] == pytest.approx(loop["us_per_tick"] / step)
