@@ -480,7 +480,12 @@ def _add_export(sub: Subparsers) -> argparse.ArgumentParser:
 
 def _add_bench(sub: Subparsers) -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="time the control tick and the closed loop (median, p99)")
-    p.add_argument("--ticks", type=int_at_least(1), default=5000, help="timed ticks per row (>= 1)")
+    p.add_argument(
+        "--ticks",
+        type=int_at_least(1),
+        default=5000,
+        help="timed ticks per row (>= 1; other obstacle counts: max(N // 5, 500))",
+    )
     p.add_argument("--spheres", type=int_at_least(0), default=20, help="obstacle spheres (>= 0)")
     p.add_argument("--loop-duration", type=float, help="simulated seconds per closed loop (default 10; S1: its own)")
     p.add_argument("--no-scenario", action="store_true", help="skip the S1 scenario's closed loop")

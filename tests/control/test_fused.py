@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from pliant.avoidance.params import AvoidanceParams
+from pliant.body.flags import SafetyFlag
 from pliant.control.controller import Controller
 from pliant.control.params import ControllerParams, SafetyParams
 from pliant.control.state import RobotState
@@ -263,3 +264,32 @@ def test_a_copied_controller_gets_its_own_arena_and_goes_on_as_the_original(robo
         np.testing.assert_array_equal(a.tau_cmd, b.tau_cmd)
         assert a.flags == b.flags
     assert twin._fused.ticks == 100
+
+
+def test_limits_and_gains_changed_at_run_time_hold_on_both_paths(robot):
+    """The torque clip, the rate limit and the nullspace damping set on a running controller (by assignment or in
+    place) act on the fused tick as on the staged one; the gains are fixed (``params`` cannot be replaced)."""
+    fused, staged = _pair(robot, Q_START, avoidance=AvoidanceParams())
+    p = robot.update(Q_START, np.zeros(7)).p
+    seen = Obstacles().with_spheres([p + np.array([0.12, 0.0, 0.0])], [0.05])
+    rng = np.random.default_rng(4)
+    for k in range(1, 61):
+        if k == 10:
+            for c in (fused, staged):
+                c.safety.tau_max = 2.0
+        if k == 25:
+            for c in (fused, staged):
+                c.safety.tau_max[:] = 30.0  # in place
+                c.safety.max_step = 0.05
+                c.nullspace.damping = 0.0
+        q, dq = Q_START + 0.002 * k, rng.normal(0.0, 0.3, 7)
+        a = fused.step(RobotState(k * 1e-3, q.copy(), dq.copy()), seen)
+        b = staged.step(RobotState(k * 1e-3, q.copy(), dq.copy()), seen)
+        np.testing.assert_allclose(a.tau_cmd, b.tau_cmd, rtol=0, atol=TOL, err_msg=f"tick {k}")
+        np.testing.assert_allclose(a.tau_null, b.tau_null, rtol=0, atol=TOL)
+        assert a.flags == b.flags
+        if 10 <= k < 25:  # clipped to 2 Nm, then brought down at the rate limit
+            assert a.flags & SafetyFlag.TORQUE_CLIPPED
+    assert fused._fused is not None and fused._fused.ticks == 60
+    with pytest.raises(AttributeError):
+        fused.params = ControllerParams()  # type: ignore[misc]

@@ -2,8 +2,9 @@
 views of one float64 array, described by one int64 table (docs/algorithm.md §1.6).
 
 Private module. :func:`build_arena` copies the constants in, and *moves* the stages' state into the arena: the
-impedance's hysteresis memory, the nullspace basis, the soft limits' torques and the avoidance field's buffers
-become views of it, so the staged path (which keeps using those attributes) and the fused call share one state.
+impedance's hysteresis memory and gains, the nullspace basis and damping, the safety layer's torque and rate limits,
+the soft limits' torques and the avoidance field's buffers become views of it, so the staged path (which keeps using
+those attributes) and the fused call share one state, and a limit changed at run time holds on both.
 """
 
 from __future__ import annotations
@@ -87,9 +88,14 @@ def build_arena(
         else:
             at_f += src.size
     # the stages' state lives in the arena from now on (the staged path works on the same numbers)
-    imp, nul = ctrl.impedance, ctrl.nullspace
+    imp, nul, safety = ctrl.impedance, ctrl.nullspace, ctrl.safety
     imp._eo_prev, imp._e_v, imp._wrench = views[F.E_EO_PREV], views[F.E_E_V], views[F.E_WRENCH]
+    imp._K, imp._D = views[F.E_K], views[F.E_D]
     nul._Z = views[F.E_Z]
+    # the settable limits and gains too: a change through the stages' attributes reaches the fused call
+    sc = views[F.E_SCALARS]
+    nul._scalars = sc[F.SC_DN : F.SC_UNIT + 1]  # damping, unit basis (adjacent slots)
+    safety._tau_max, safety._max_step = views[F.E_TAU_MAX], sc[F.SC_MAX_STEP : F.SC_MAX_STEP + 1]
     ctrl._tau_jl, ctrl._tau_v = views[F.E_TAU_JL], views[F.E_TAU_V]
     field._work = w._replace(
         acc=views[F.E_ACC], column_weight=views[F.E_COLUMN_WEIGHT], dm_dq=views[F.E_DM_DQ], dq_obs=views[F.E_DQ_OBS],

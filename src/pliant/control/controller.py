@@ -123,7 +123,7 @@ class Controller:
         if len(goal_list) != len(self.dmps):
             raise ConfigError(f"goals: expected {len(self.dmps)} entries (one per DMP), got {len(goal_list)}")
         self.goals: list[FloatArray | MovingGoal | None] = [self._fixed_goal(i, g) for i, g in enumerate(goal_list)]
-        self.params = params or ControllerParams()
+        self._params = params or ControllerParams()
         self.dt = float(dt)
         self.impedance = ImpedanceLaw(self.params, robot)
         self.nullspace = NullspaceDamping(self.params.nullspace_damping, self.params.nullspace_basis)
@@ -195,6 +195,12 @@ class Controller:
         if not self.fused_off_reason:
             self._fused = FusedTick(self)
             self._fused.reuse_outputs = self._reuse_outputs
+
+    @property
+    def params(self) -> ControllerParams:
+        """The impedance and nullspace gains and options, fixed for the controller's life (the stages and the fused
+        call are built from them; build a new ``Controller`` to change them)."""
+        return self._params
 
     @property
     def reuse_outputs(self) -> bool:

@@ -42,9 +42,26 @@ class NullspaceDamping:
     """
 
     def __init__(self, damping: float, basis: str = "max") -> None:
-        self.damping = float(damping)
-        self.unit_basis = basis == "unit"
+        self._scalars = np.array([float(damping), float(basis == "unit")])  # (the fused tick's arena holds them)
         self._Z = np.zeros(7)  # scratch of the kernel
+
+    @property
+    def damping(self) -> float:
+        """The nullspace damping d_N of eq. (7) [Nm s/rad]; settable (the fused tick reads the same number)."""
+        return float(self._scalars[0])
+
+    @damping.setter
+    def damping(self, value: float) -> None:
+        self._scalars[0] = float(value)
+
+    @property
+    def unit_basis(self) -> bool:
+        """Z is the unit null vector (``basis="unit"``), not the paper's scaled one; settable."""
+        return bool(self._scalars[1])
+
+    @unit_basis.setter
+    def unit_basis(self, on: bool) -> None:
+        self._scalars[1] = float(bool(on))
 
     def torque(self, kin: Kinematics, dq_obs: FloatArray) -> NullspaceTerms:
         """Nullspace torque and column; ``dq_obs`` [rad/s] is the avoidance joint velocity (eq. 14)."""

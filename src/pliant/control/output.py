@@ -14,9 +14,10 @@ from pliant.dmp.reference import Reference
 class ControlOutput:
     """Everything one tick produced (the run log is these values over time).
 
-    The arrays are read-only. With ``Controller(reuse_outputs=True)`` they are views of the controller's output
-    buffer and change at the next ``step`` (docs/algorithm.md §1.6): keep a :meth:`copy` of an output you want to
-    keep.
+    The torque and error arrays are read-only (``goal`` is the movement's goal as given: a moving goal's own
+    array). With ``Controller(reuse_outputs=True)`` they are views of the controller's output buffer and change at
+    the next ``step`` (the avoidance signal's also at a direct ``controller.avoidance.evaluate``; docs/algorithm.md
+    §1.6): keep a :meth:`copy` of an output you want to keep.
 
     Attributes:
         t: Time of the robot state [s].

@@ -129,16 +129,15 @@ class SafetyLayer:
         velocity_limit: FloatArray | None = None,
     ) -> None:
         self.params = params
-        self.tau_max = np.asarray(effort_limit, dtype=float) * params.torque_limit_fraction
-        n = self.tau_max.shape[0]
+        self._tau_max = np.asarray(effort_limit, dtype=float) * params.torque_limit_fraction
+        n = self._tau_max.shape[0]
         inf = np.full(n, np.inf)
         lo, hi = position_limits if position_limits is not None else (-inf, inf)
         self._q_lo, self._q_hi = np.asarray(lo, dtype=float), np.asarray(hi, dtype=float)
         vmax = np.asarray(velocity_limit, dtype=float) if velocity_limit is not None else inf
         self._dq_max = vmax * params.state_velocity_factor
         self.dt = float(dt)
-        #: The rate limit the layer enforces: |tau_k - tau_last,k| <= max_step [Nm] per cycle, every joint.
-        self.max_step = params.torque_rate_limit * self.dt
+        self._max_step = np.array([params.torque_rate_limit * self.dt])
         self._bound = float(params.obstacle_bound)
         self._outage_after = float(params.outage_after)
         # the "uncertainty" rule's output: an Obstacles sharing the estimate's arrays, with radii in _grown (views)
@@ -147,6 +146,25 @@ class SafetyLayer:
         self._grown_obstacles = Obstacles()
         self._k, self._grow_max = float(params.inflation_sigmas), float(params.inflation_bound)
         self.reset()
+
+    @property
+    def tau_max(self) -> FloatArray:
+        """The saturation limit per joint [Nm] (``torque_limit_fraction`` x the effort limit). Set it (or edit it in
+        place) to change the limit: the fused control tick reads the same array."""
+        return self._tau_max
+
+    @tau_max.setter
+    def tau_max(self, value: FloatArray) -> None:
+        self._tau_max[...] = np.broadcast_to(np.asarray(value, dtype=float), self._tau_max.shape)
+
+    @property
+    def max_step(self) -> float:
+        """The rate limit the layer enforces: |tau_k - tau_last,k| <= max_step [Nm] per cycle, every joint."""
+        return float(self._max_step[0])
+
+    @max_step.setter
+    def max_step(self, value: float) -> None:
+        self._max_step[0] = float(value)
 
     def reset(self) -> None:
         """Clear the fault latch and every counter (an explicit operator action)."""
