@@ -287,7 +287,12 @@ def test_ctrl_c_ends_pliant_drive_cleanly(franka_sim_server, fr3, tmp_path):
         assert "running for" in started, started
         time.sleep(1.0)
         proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=30)
+        try:
+            out, err = proc.communicate(timeout=30)
+        except subprocess.TimeoutExpired:  # say what the process was doing
+            proc.kill()
+            out, err = proc.communicate()
+            raise AssertionError(f"no exit 30 s after SIGINT: stdout={out!r}, stderr={err[-3000:]!r}") from None
     finally:
         proc.kill()
     assert proc.returncode == 130, (out, err)

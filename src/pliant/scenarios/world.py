@@ -72,7 +72,9 @@ class ScenarioWorld:
         tab = self._table
         after = self._next if tab is None or self._k < tab.n else self._advance(tab.time_list[-1])
         self._next = self._advance(t)
-        if self._tabulate and t == after:
+        # a new block only when the loop followed the last one to its end: a caller on another clock (a driver's
+        # robot time) would otherwise hit the prediction by chance and tabulate 1000 ticks every few ticks
+        if self._tabulate and t == after and (tab is None or self._k >= tab.n):
             tab = self._new_table(t)
             if tab is not None:
                 self._k = 1
