@@ -26,7 +26,7 @@ from pliant.control.state import RobotState
 from pliant.drivers.franka import FrankaDriver
 from pliant.geometry.distances import capsule_sphere
 from pliant.scenarios.build import ScenarioSetup
-from pliant.scenarios.runner import scenario_world
+from pliant.scenarios.world import ScenarioWorld
 from pliant.sim.log import RunLog
 from pliant.sim.loop import WorldFn, record_tick
 
@@ -121,7 +121,7 @@ def drive(
     log.config = setup.config.model_dump(mode="json")
     result = DriveResult(log)
     state = driver.state if driver.state is not None else driver.connect()
-    world = scenario_world(setup)
+    world = ScenarioWorld(setup, tabulate=False)  # the robot's clock: the truth evaluated at each tick
     truth: _Truth = []
     try:
         _warm_up(setup, state)
@@ -171,6 +171,8 @@ def _task(setup: ScenarioSetup, driver: FrankaDriver, world: WorldFn, log: RunLo
         if k > 0:
             state = driver.read()
         if state is None:  # a missed cycle: the safety layer counts it (and latches after max_missed_cycles)
+            if driver.fault and driver.control is None:
+                break  # the motion is gone: reading on would block in libfranka outside a motion
             out = ctrl.step(None)
             driver.send(out.tau_cmd, out.tau_gravity)
             continue

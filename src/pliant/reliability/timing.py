@@ -123,7 +123,9 @@ def tick_budget(
         rows.append(Measurement(25, f"N = {n}", what,
                                 values, limits, notes=note))  # fmt: skip
     if {0, 100, 1000} <= set(med):
-        slope100 = max((med[100] - med[0]) / 100.0, 0.05)  # floor 0.05 µs per obstacle against timer noise
+        # floor against the medians' run-to-run noise: ~15 µs between N = 0 and N = 20 (non-monotonic) since the tick
+        # is fused, as large as the whole N = 100 increment
+        slope100 = max((med[100] - med[0]) / 100.0, 0.15)
         slope1000 = (med[1000] - med[0]) / 1000.0
         rows.append(
             Measurement(

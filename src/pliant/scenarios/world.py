@@ -28,9 +28,11 @@ class ScenarioWorld:
 
     Args:
         setup: The built scenario.
+        tabulate: Tabulate the truth ahead (``False``: evaluate it at each call, e.g. on a robot's clock, which the
+            simulator's tick times do not predict).
     """
 
-    def __init__(self, setup: ScenarioSetup) -> None:
+    def __init__(self, setup: ScenarioSetup, tabulate: bool = True) -> None:
         cfg, self._scene = setup.config, setup.scene
         conv = cfg.conveyor
         self._chassis0 = np.array(conv.start, dtype=float).reshape(1, 3) if conv is not None else None
@@ -45,8 +47,9 @@ class ScenarioWorld:
         self._boxes: FloatArray | None = None
         self._k = 0
         self._next = plant.time  # the time the next call is expected at, when it is off the table
-        self._tabulate = True  # False once a motion turned out to have no kernel
-        self._new_table(plant.time)  # the whole run, before its first tick (a driver's first tick stays short)
+        self._tabulate = tabulate  # False once a motion turned out to have no kernel
+        if tabulate:
+            self._new_table(plant.time)  # the whole run, before its first tick
 
     def __call__(self, t: float) -> WorldSample:
         truth, boxes = self._truth(t)
