@@ -111,9 +111,6 @@ def drive(
     scenario's); ``on_start`` is called when the task's motion begins (after homing). The driver latches
     ``setup.controller.safety`` with its own faults. Never raises on Ctrl-C: the motion ends, the result says so."""
     ctrl, robot = setup.controller, setup.robot
-    # the staged tick on a robot for now: with the fused one, a clean install's Ctrl-C test hung in a read (not
-    # understood yet, docs/decisions.md "A drive evaluates the truth at each tick")
-    ctrl._fused, ctrl.fused_off_reason = None, "pliant drive runs the staged tick"
     driver.safety = ctrl.safety
     duration = float(setup.config.duration if duration is None else duration)
     n_ticks = round(duration / ctrl.dt)
