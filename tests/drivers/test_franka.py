@@ -274,18 +274,19 @@ def test_pliant_drive_runs_a_task_on_the_simulator(franka_sim_server, fr3, tmp_p
     assert log.length >= 0.95 * 2000 and np.abs(log["q"][0] - SIM_Q0).max() < 0.02
 
 
-@pytest.mark.xfail(
-    os.environ.get("CI") == "true",
-    reason="a clean install (.ci/run): 6 of 6 clean-clone runs on 2026-12-17 left the drive blocked in "
-    "FrankaDriver.read (faulthandler) with no exit 30 s after SIGINT, with the fused and with the staged tick; it "
-    "passes on a warm install (alone, under load, in full runs). Root cause open (docs/decisions.md)",
-    strict=True,
+#: ``python -m pliant.cli`` with a stack dump of every thread on SIGUSR1 (what a stuck drive was doing).
+_CLI_WITH_STACK_DUMPS = (
+    "import faulthandler, signal, sys; faulthandler.register(signal.SIGUSR1, all_threads=True); "
+    "from pliant.cli import main; sys.exit(main(sys.argv[1:]))"
 )
+
+
 def test_ctrl_c_ends_pliant_drive_cleanly(franka_sim_server, fr3, tmp_path):
     """SIGINT mid-task: the motion ends with motion_finished (the robot is back in Idle, not in Reflex), the summary
     line says so, exit code 130, no traceback."""
     task = reach_task(tmp_path, fr3)
-    cmd = [sys.executable, "-m", "pliant.cli", "drive", "--robot", "fr3", "--host", franka_sim_server.host, str(task)]
+    cmd = [sys.executable, "-c", _CLI_WITH_STACK_DUMPS, "drive", "--robot", "fr3", "--host", franka_sim_server.host]
+    cmd += [str(task)]
     cmd += ["--duration", "60", "--rt-priority", str(CLIENT_PRIORITY)]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
@@ -296,10 +297,16 @@ def test_ctrl_c_ends_pliant_drive_cleanly(franka_sim_server, fr3, tmp_path):
         proc.send_signal(signal.SIGINT)
         try:
             out, err = proc.communicate(timeout=30)
-        except subprocess.TimeoutExpired:  # say what the process was doing
-            proc.kill()
-            out, err = proc.communicate()
-            raise AssertionError(f"no exit 30 s after SIGINT: stdout={out!r}, stderr={err[-3000:]!r}") from None
+        except subprocess.TimeoutExpired:  # say what the process was doing, and whether it ends by itself
+            proc.send_signal(signal.SIGUSR1)  # the Python stacks of all threads, on stderr
+            try:
+                out, err = proc.communicate(timeout=45)
+                what = f"it exited by itself later (code {proc.returncode}): the SIGINT was lost"
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                out, err = proc.communicate()
+                what = "killed 75 s after SIGINT"
+            raise AssertionError(f"no exit 30 s after SIGINT, {what}: stdout={out!r}, stderr={err[-5000:]!r}") from None
     finally:
         proc.kill()
     assert proc.returncode == 130, (out, err)

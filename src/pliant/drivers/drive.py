@@ -142,9 +142,11 @@ def drive(
 
 
 def _warm_up(setup: ScenarioSetup, state: RobotState) -> None:
-    """A few ticks at the current state outside any motion (numba dispatch, first allocations), then reset."""
+    """A few ticks at the current state outside any motion (numba dispatch, first allocations), then reset; and
+    one staged model update (the homing PD's and the driver's ``g(q)``: not the fused tick's kernels)."""
     ctrl, scene = setup.controller, setup.scene
     at_rest = RobotState(0.0, state.q, np.zeros_like(state.dq))
+    setup.robot.update(at_rest.q, at_rest.dq)
     ctrl.reset(at_rest)
     for k in range(3):
         ctrl.step(RobotState(k * ctrl.dt, state.q, np.zeros_like(state.dq)), scene.perceived(k * ctrl.dt))
