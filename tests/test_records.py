@@ -7,7 +7,7 @@ import dataclasses
 import numpy as np
 import pytest
 
-from pliant._records import slot_constructor
+from pliant._records import slot_constructor, slot_setter
 from pliant.control.output import ControlOutput
 from pliant.dmp.reference import Reference
 
@@ -31,3 +31,13 @@ def test_a_slot_constructor_needs_a_slotted_dataclass():
         slot_constructor(Plain)
     with pytest.raises(TypeError):
         slot_constructor(ControlOutput)(1.0)  # every field, positionally
+
+
+def test_a_slot_setter_writes_the_named_fields_in_place():
+    v = np.arange(3.0)
+    ref = Reference(v, v + 1, v + 2, np.array([1.0, 0, 0, 0]), v + 3, v + 4, 2.5, 0.75)
+    set_scalars = slot_setter(Reference, ("time_scale", "x"))
+    set_scalars(ref, 3.0, 0.5)
+    assert (ref.time_scale, ref.x) == (3.0, 0.5) and ref.y is v
+    with pytest.raises(TypeError, match="field names"):
+        slot_setter(Reference, ("time_scale", "phase"))

@@ -7,6 +7,7 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -92,3 +93,28 @@ def test_bench_prints_every_figure_in_mj_step_medians_and_writes_json(capsys, tm
         assert row["x_mj_step"] == pytest.approx(row["median_us"] / step)
     for loop in data["closed_loops"]:
         assert loop["real_time_factor"] > 0 and loop["x_mj_step"] == pytest.approx(loop["us_per_tick"] / step)
+
+
+def test_rebuild_deletes_pliants_cached_kernels_only(tmp_path, monkeypatch, capsys):
+    """In a cache folder of its own (numba's CACHE_DIR layout): pliant's kernel files go, another package's stay,
+    then the items run (stubbed here: compiling is what the other tests do)."""
+    from numba.core import config
+    from numba.core.caching import _CacheLocator
+
+    monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path))
+    package = Path(warmup.__file__).resolve().parent
+    ours = []
+    for folder in (package, package / "control", package / "dmp"):
+        cache = tmp_path / _CacheLocator.get_suitable_cache_subpath(str(folder / "x.py"))
+        cache.mkdir(parents=True, exist_ok=True)
+        ours += [cache / "_kernels.f-10.py311.nbi", cache / "_kernels.f-10.py311.1.nbc"]
+    foreign = tmp_path / "other_0123" / "mod.g-3.py311.nbi"
+    foreign.parent.mkdir()
+    for f in [*ours, foreign]:
+        f.write_bytes(b"cached")
+    assert warmup.cached_kernel_files() == sorted(ours)
+    ran = []
+    monkeypatch.setattr(warmup, "warm", lambda spec, overrides, ticks: ran.append(spec) or ticks)
+    warmup.warmup(["s1_three_spheres"], ticks=2, rebuild=True)
+    assert f"deleted {len(ours)} cached kernel file(s)" in capsys.readouterr().out
+    assert not any(f.exists() for f in ours) and foreign.exists() and ran == ["s1_three_spheres"]

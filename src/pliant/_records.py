@@ -32,3 +32,26 @@ def slot_constructor(cls: type[T]) -> Callable[..., T]:
     make: Callable[..., T] = namespace["make"]
     make.__doc__ = f"A {cls.__name__} from all of its fields, positionally (unchecked)."
     return make
+
+
+def slot_setter(cls: type[T], names: tuple[str, ...]) -> Callable[..., None]:
+    """``set(obj, *values)``: write the fields ``names`` of an existing ``cls`` record through their slots.
+
+    For records a hot path reuses instead of rebuilding (``Controller(reuse_outputs=True)``): a frozen record is
+    changed in place, so only objects the caller was told are reused may be passed.
+
+    Raises:
+        TypeError: ``cls`` is not a slotted dataclass, or a name is not one of its fields.
+    """
+    if not dataclasses.is_dataclass(cls) or not hasattr(cls, "__slots__"):
+        raise TypeError(f"expected a slotted dataclass, got {cls!r}")
+    fields = {f.name for f in dataclasses.fields(cls)}
+    unknown = [n for n in names if n not in fields]
+    if unknown:
+        raise TypeError(f"{cls.__name__}: expected field names, got {unknown}")
+    namespace: dict[str, Any] = {f"_set_{n}": getattr(cls, n).__set__ for n in names}
+    body = "".join(f"    _set_{n}(o, {n})\n" for n in names)
+    exec(f"def set_fields(o, {', '.join(names)}):\n{body}", namespace)
+    setter: Callable[..., None] = namespace["set_fields"]
+    setter.__doc__ = f"Write {', '.join(names)} of a {cls.__name__} in place (unchecked)."
+    return setter

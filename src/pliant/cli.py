@@ -386,7 +386,8 @@ def _cmd_warmup(args: argparse.Namespace) -> int:
     """Compile the numba kernels of the shipped scenarios (or ``--only`` these) into the cache."""
     from pliant.warmup import warmup
 
-    warmup(args.only or (), ticks=args.ticks, campaign=args.campaign, progress=None if args.quiet else print)
+    progress = None if args.quiet else print
+    warmup(args.only or (), ticks=args.ticks, campaign=args.campaign, rebuild=args.rebuild, progress=progress)
     return EXIT_OK
 
 
@@ -544,6 +545,9 @@ def _add_warmup(sub: Subparsers) -> argparse.ArgumentParser:
     p.add_argument("--only", nargs="+", metavar="SCENARIO", help="these scenarios only (names or .yaml files)")
     p.add_argument("--ticks", type=int_at_least(1), default=DEFAULT_TICKS, help="control ticks per scenario (>= 1)")
     p.add_argument("--campaign", action="store_true", help="also the campaign's controller variants (on S1)")
+    p.add_argument(
+        "--rebuild", action="store_true", help="delete pliant's cached kernels first (after editing a kernel)"
+    )
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     p.set_defaults(func=_cmd_warmup)
     return p

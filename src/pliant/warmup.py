@@ -8,14 +8,19 @@ ground truth, logging), so a kernel added to any of them is covered without bein
 runs the comparison campaign's controller variants (docs/campaigns.md) on S1.
 
 It is idempotent: with a warm cache every kernel is loaded, nothing is compiled, and it takes a few seconds (the
-imports and the scenario builds). The cache is numba's: next to the installed sources (``__pycache__``), or in
-``NUMBA_CACHE_DIR`` when that is set; a cache filled by one installation is not used by another.
+imports and the scenario builds). ``--rebuild`` first deletes pliant's cached kernels: numba checks a cached kernel
+against its own source file only, so after an edit to a kernel that others call (an editable install, a developer's
+tree) the callers' cached copies still hold the old code until they are rebuilt.
+
+The cache is numba's: next to the installed sources (``__pycache__``), or in ``NUMBA_CACHE_DIR`` when that is set; a
+cache filled by one installation is not used by another.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 #: Control ticks per item: enough for the perception's first samples (30 Hz sensors: two) and the estimator's
 #: track start and update paths.
@@ -61,17 +66,42 @@ def cache_location() -> str:
     return str(where) if where else "next to the installed sources (__pycache__)"
 
 
+def cached_kernel_files() -> list[Path]:
+    """pliant's compiled kernels in numba's cache (index ``.nbi`` and data ``.nbc`` files)."""
+    from numba.core import config
+    from numba.core.caching import _CacheLocator
+
+    package = Path(__file__).resolve().parent
+    folders = [package, *(p for p in package.rglob("*") if p.is_dir() and p.name != "__pycache__")]
+    where = getattr(config, "CACHE_DIR", "")
+    if where:  # numba's folder per source folder: its name and a hash of its path (numba.core.caching)
+        roots = [Path(where) / _CacheLocator.get_suitable_cache_subpath(str(f / "x.py")) for f in folders]
+    else:
+        roots = [f / "__pycache__" for f in folders]
+    return sorted(f for root in roots for f in root.glob("*.nb[ic]"))
+
+
 def warmup(
     only: Sequence[str] = (),
     *,
     ticks: int = DEFAULT_TICKS,
     campaign: bool = False,
+    rebuild: bool = False,
     progress: Callable[[str], None] | None = print,
 ) -> float:
-    """Run every warm-up item (:func:`items`), one progress line each; returns the total wall time [s]."""
+    """Run every warm-up item (:func:`items`), one progress line each; returns the total wall time [s].
+
+    ``rebuild``: delete pliant's cached kernels first (:func:`cached_kernel_files`), so that every kernel compiles
+    from the sources as they are now.
+    """
     start = time.perf_counter()
     runs = items(only, campaign)
     say = progress if progress is not None else (lambda line: None)
+    if rebuild:
+        stale = cached_kernel_files()
+        for f in stale:
+            f.unlink(missing_ok=True)
+        say(f"pliant warmup: deleted {len(stale)} cached kernel file(s)")
     say(f"pliant warmup: {len(runs)} item(s), {ticks} control ticks each; numba cache: {cache_location()}")
     width, digits = max(len(label) for label, _, _ in runs), len(str(len(runs)))
     for i, (label, spec, overrides) in enumerate(runs, 1):

@@ -243,6 +243,33 @@ def test_outputs_keep_their_values_and_reused_ones_move_on(robot):
     assert not np.array_equal(first.tau_cmd, tau)  # the view itself moved on: the documented contract
 
 
+def test_reused_outputs_are_one_record_that_holds_each_ticks_values(robot):
+    """``reuse_outputs`` hands out the same ControlOutput (and reference, avoidance signal) every fused tick, written
+    in place: each tick it reads exactly what a controller that builds new records hands out."""
+    reuse, _ = _pair(robot, Q_START, avoidance=AvoidanceParams(), reuse_outputs=True)
+    fresh, _ = _pair(robot, Q_START, avoidance=AvoidanceParams())
+    rng = np.random.default_rng(11)
+    p = robot.update(Q_START, np.zeros(7)).p
+    outputs = set()
+    for k in range(1, 201):
+        q, dq = Q_START + rng.normal(0, 0.02, 7), rng.normal(0, 0.2, 7)
+        seen = _observation(rng, p, k * 1e-3) if k % 7 == 1 else None
+        a, b = reuse.step(RobotState(k * 1e-3, q, dq), seen), fresh.step(RobotState(k * 1e-3, q, dq), seen)
+        outputs.add(id(a))
+        for name in ("t", "flags", "dmp_index", "nullspace_column", "obstacles_rejected"):
+            assert getattr(a, name) == getattr(b, name), (k, name)
+        for name in ("tau_cmd", "tau_gravity", "tau_task", "tau_null", "e_p", "e_o", "p", "Q", "goal"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=f"tick {k}: {name}")
+        assert (a.reference.time_scale, a.reference.x) == (b.reference.time_scale, b.reference.x)
+        np.testing.assert_array_equal(a.reference.y, b.reference.y)
+        assert (a.avoidance is None) == (b.avoidance is None)
+        if a.avoidance is not None and b.avoidance is not None:
+            for name in ("m", "d_min", "closest", "dropped", "denominator_min", "contact", "saturated", "dm_dt"):
+                assert getattr(a.avoidance, name) == getattr(b.avoidance, name), (k, name)
+            np.testing.assert_array_equal(a.avoidance.dq_obs, b.avoidance.dq_obs)
+    assert len(outputs) == 1 and reuse._fused is not None and reuse._fused.ticks == 200
+
+
 def test_a_copied_controller_gets_its_own_arena_and_goes_on_as_the_original(robot):
     """A deep copy mid-run builds its own arena from the copied state (the stages' state views it, not the
     original's), and the copy and the original agree tick for tick afterwards."""

@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from pliant.geometry._kernels import quat_error_into, quat_to_rotmat_into
+from pliant.geometry._tuples import quat_error_t, quat_to_rotmat_t
 
 
 @njit(cache=True)
@@ -21,12 +21,10 @@ def task_torque(Q, J, dq, dy, Q_d, w_d, p, y, K, D, band, eo_prev, e, e_v, F, ta
     pi + band) instead of flipping to the other shortest path (docs/algorithm.md §4.4).
     """
     n = J.shape[1]
-    R = np.empty((3, 3))
-    Rd = np.empty((3, 3))
-    quat_to_rotmat_into(Q, R)
-    quat_to_rotmat_into(Q_d, Rd)
-    eo = np.empty(3)
-    quat_error_into(Q, Q_d, eo)  # e_o = 2 log(Q conj(Q_d)), shortest path: Q and -Q give the same e_o
+    # tuples, not arrays: no allocation per tick (R, R_d row-major)
+    R = quat_to_rotmat_t(Q[0], Q[1], Q[2], Q[3])
+    Rd = quat_to_rotmat_t(Q_d[0], Q_d[1], Q_d[2], Q_d[3])
+    eo = quat_error_t(Q, Q_d)  # e_o = 2 log(Q conj(Q_d)), shortest path: Q and -Q give the same e_o
     th = np.sqrt(eo[0] * eo[0] + eo[1] * eo[1] + eo[2] * eo[2])
     th_prev = np.sqrt(eo_prev[0] * eo_prev[0] + eo_prev[1] * eo_prev[1] + eo_prev[2] * eo_prev[2])
     near_half_turn = band > 0.0 and th > np.pi - band and th_prev > np.pi - band
@@ -34,11 +32,13 @@ def task_torque(Q, J, dq, dy, Q_d, w_d, p, y, K, D, band, eo_prev, e, e_v, F, ta
         # The rotation crossed the half turn since the last tick: the same rotation as (th - 2 pi) about the
         # same axis, which continues the previous error (hysteresis; depends on the rotation, not on Q's sign).
         f = (th - 2.0 * np.pi) / th
-        eo[0], eo[1], eo[2] = f * eo[0], f * eo[1], f * eo[2]
+        eo = (f * eo[0], f * eo[1], f * eo[2])
     # omega_R = R R_d^T w_d
-    tmp = np.empty(3)
-    for r in range(3):
-        tmp[r] = Rd[0, r] * w_d[0] + Rd[1, r] * w_d[1] + Rd[2, r] * w_d[2]
+    tmp = (
+        Rd[0] * w_d[0] + Rd[3] * w_d[1] + Rd[6] * w_d[2],
+        Rd[1] * w_d[0] + Rd[4] * w_d[1] + Rd[7] * w_d[2],
+        Rd[2] * w_d[0] + Rd[5] * w_d[1] + Rd[8] * w_d[2],
+    )
     for r in range(3):
         e[r] = p[r] - y[r]
         e[3 + r] = eo[r]
@@ -51,7 +51,7 @@ def task_torque(Q, J, dq, dy, Q_d, w_d, p, y, K, D, band, eo_prev, e, e_v, F, ta
             e_v[r] = acc - dy[r]
         else:
             i = r - 3
-            e_v[r] = acc - (R[i, 0] * tmp[0] + R[i, 1] * tmp[1] + R[i, 2] * tmp[2])
+            e_v[r] = acc - (R[3 * i] * tmp[0] + R[3 * i + 1] * tmp[1] + R[3 * i + 2] * tmp[2])
     for r in range(6):
         F[r] = -K[r] * e[r] - D[r] * e_v[r]
     for k in range(n):
@@ -62,9 +62,9 @@ def task_torque(Q, J, dq, dy, Q_d, w_d, p, y, K, D, band, eo_prev, e, e_v, F, ta
 
 
 @njit(cache=True)
-def _det6_without(J, skip):
-    """Determinant of J (6 x 7) with column ``skip`` removed, by Gaussian elimination with partial pivoting."""
-    A = np.empty((6, 6))
+def _det6_without(J, skip, A):
+    """Determinant of J (6 x 7) with column ``skip`` removed, by Gaussian elimination with partial pivoting in
+    ``A`` (6, 6), overwritten."""
     for r in range(6):
         c2 = 0
         for c in range(7):
@@ -105,8 +105,9 @@ def null_vector(J, z):
     for r in range(6):
         for c in range(n):
             scale = max(scale, abs(J[r, c]))
+    A = np.empty((6, 6))  # one elimination buffer for the 7 minors
     for k in range(n):
-        d = _det6_without(J, k)
+        d = _det6_without(J, k, A)
         z[k] = d if k % 2 == 0 else -d
         nrm += z[k] * z[k]
     nrm = np.sqrt(nrm)
@@ -160,30 +161,28 @@ def nullspace_torque(J, M, dq, dq_obs, d_n, unit_basis, Z, tau):
     column, docs/algorithm.md §5.3), or the unit null vector when ``unit_basis``. Returns k* (0-based).
     """
     n = J.shape[1]
-    z = np.empty(n)
-    null_vector(J, z)
+    null_vector(J, Z)  # the unit null vector, scaled in place below (Z and tau double as the buffers: no allocation)
     kstar = 0
     for k in range(1, n):
-        if abs(z[k]) > abs(z[kstar]):
+        if abs(Z[k]) > abs(Z[kstar]):
             kstar = k
-    scale = 1.0 if unit_basis else 1.0 / z[kstar]
+    scale = 1.0 if unit_basis else 1.0 / Z[kstar]
     for k in range(n):
-        Z[k] = z[k] * scale
-    # MZ = M Z^T ; lam = Z M Z^T (1 x 1) ; N = (M Z^T)^T / lam since M is symmetric
-    MZ = np.empty(n)
+        Z[k] = Z[k] * scale
+    # MZ = M Z^T (held in tau) ; lam = Z M Z^T (1 x 1) ; N = (M Z^T)^T / lam since M is symmetric
     lam = 0.0
     for r in range(n):
         acc = 0.0
         for c in range(n):
             acc += M[r, c] * Z[c]
-        MZ[r] = acc
+        tau[r] = acc
         lam += Z[r] * acc
     v = 0.0
     for k in range(n):
-        v += MZ[k] * (dq[k] - dq_obs[k])
+        v += tau[k] * (dq[k] - dq_obs[k])
     v /= lam  # N (dq - dq_obs)
     for k in range(n):
-        tau[k] = -MZ[k] / lam * d_n * v
+        tau[k] = -tau[k] / lam * d_n * v
     return kstar
 
 

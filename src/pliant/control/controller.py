@@ -91,9 +91,10 @@ class Controller:
             itself, aged (§7.3).
         fused: Run each tick's arithmetic as one compiled call (:mod:`pliant.control.fused`, the same numbers
             as the staged path); configurations it does not cover run staged (:attr:`fused_off_reason`).
-        reuse_outputs: With the fused tick, hand out views of one output buffer that the next :meth:`step`
-            overwrites (no array is allocated per tick: for loops that copy what they keep at once, a log, a
-            driver); ``False``: every :class:`ControlOutput` has arrays of its own.
+        reuse_outputs: With the fused tick, hand out one :class:`ControlOutput` (with one reference and one
+            avoidance signal) whose fields the next :meth:`step` overwrites, its arrays views of one output buffer
+            (no array and no record is built per tick: for loops that copy what they keep at once, a log, a
+            driver); ``False``: every tick's output is a record of its own with arrays of its own.
 
     Raises:
         ConfigError: a bad control period, no DMP, or a goal list of the wrong length or with a malformed
@@ -204,8 +205,8 @@ class Controller:
 
     @property
     def reuse_outputs(self) -> bool:
-        """The fused tick hands out views of one buffer, overwritten by the next :meth:`step` (see the class
-        arguments); a loop that copies each output at once may switch it on for its run."""
+        """The fused tick hands out one output record and views of one buffer, both overwritten by the next
+        :meth:`step` (see the class arguments); a loop that copies each output at once may switch it on for its run."""
         return self._reuse_outputs
 
     @reuse_outputs.setter

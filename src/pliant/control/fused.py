@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from pliant._records import slot_constructor
+from pliant._records import slot_constructor, slot_setter
 from pliant._types import FloatArray
 from pliant.avoidance.params import AvoidanceParams
 from pliant.avoidance.signal import AvoidanceField, AvoidanceSignal
@@ -32,6 +32,7 @@ if TYPE_CHECKING:
     from pliant.control.safety import ObstacleView, StateVerdict
 
 _ZERO3 = np.zeros(3)
+_NO_PAIR = (-1, "none", -1)  # AvoidanceField._closest without a pair in influence
 _CLIPPED = int(SafetyFlag.TORQUE_CLIPPED)
 _RATE = int(SafetyFlag.RATE_LIMITED)
 _DROPPED = int(SafetyFlag.OBSTACLES_DROPPED)
@@ -100,6 +101,16 @@ class FusedTick:
         w = self._field._work
         self._work = (w.dm_dq, w.dq_obs, w.v_obs, w.capsule_min)
         self._work_views = tuple(_readonly(x.view()) for x in self._work)
+        self._goal_dmp: Any = None  # the DMP whose fixed goal self._goal copies (_fixed_goal)
+        # reuse_outputs: the records handed out last tick (written in place from the next tick on)
+        self._reused: tuple[ControlOutput, Reference] | None = None
+        self._signal_record: AvoidanceSignal | None = None
+        # the closest pair's description, kept while the pair and the observation stay (AvoidanceField._closest)
+        self._closest: tuple[int, str, int] = _NO_PAIR
+        self._closest_column = -1.0
+        self._closest_of: Obstacles | None = None
+        self._goal_key: list[float] = []
+        self._goal = _ZERO3
 
     def _records_of(self, buf: FloatArray) -> tuple[FloatArray, ...]:
         """Read-only views of ``buf``: tau_cmd, tau_task, tau_null, e_p, e_o, p, Q, de_p, then y, dy, ddy, Q_d, w_d,
@@ -142,16 +153,17 @@ class FusedTick:
                 self._prepare(obstacles)
             except Exception as exc:  # mismatched box arrays
                 raise Unfused from exc
-        dmp = ctrl.dmp
         index = ctrl.index
+        dmp = ctrl.dmps[index]
+        st = dmp._st
         goal_reason = ""
         if callable(ctrl.goals[index]):
             goal, goal_p, dgoal_p, goal_reason = ctrl._goal_now(t)
         else:
-            goal, goal_p, dgoal_p = dmp.goal_p, None, None
-        dt = ctrl._dmp_dt(t, commit=False)
-        st = dmp._st
-        time_scale, phase = float(st[DK.TAU]), float(st[DK.X])
+            goal, goal_p, dgoal_p = self._fixed_goal(dmp, st), None, None
+        last_t = ctrl._t_dmp  # the DMP's step: nominal when on time (Controller._dmp_dt)
+        dt = ctrl.dt if last_t is None or abs(t - last_t - ctrl.dt) <= 1e-9 else ctrl._dmp_dt(t, commit=False)
+        time_scale, phase = st.item(DK.TAU), st.item(DK.X)
         gflags = 0
         if goal_p is not None:
             gflags = DK.HAS_GOAL | (DK.HAS_DGOAL if dgoal_p is not None else 0)
@@ -194,17 +206,32 @@ class FusedTick:
             flags |= _GOAL_NONFINITE | safety.latch(goal_reason)
         # The DMP step (eqs. 1-4, 15) the kernel made, or the one it left for Python (the own-torque discount).
         if bits & F.STEPPED:
-            flags |= ctrl._stepped(t, p, goal, bits >> F.DMP_SHIFT, dt)
+            if bits >> F.DMP_SHIFT or index < len(ctrl.dmps) - 1:  # a warning, a rejection or a next movement
+                flags |= ctrl._stepped(t, p, goal, bits >> F.DMP_SHIFT, dt)
+            else:
+                dmp._ref = None  # VirtualDMP._after_external_step with code 0
         elif bits & F.NEEDS_E_TAU:
             e_w, de_w = e_p.copy(), de_p.copy()  # writable: the DMP kernel's signature
             e_tau = ctrl._time_scaling_error(q, self._J, M, e_w)
             v_obs = self._field._work.v_obs
             flags |= ctrl._advance(t, p, e_w, de_w, v_obs, goal, goal_p, dgoal_p, e_tau, dt)
+        column = int(out.item(F.S_COLUMN))
+        g_out = _readonly(g.view())  # g itself stays writable: the hold's kernels take it (a read-only array would
+        # be a new numba signature, compiled mid-run)
+        reused = self._reused
+        if self.reuse_outputs and reused is not None:  # the records of the last tick, their fields written anew
+            output, ref = reused
+            _set_ref_scalars(ref, time_scale, phase)
+            _set_output(output, t, tau_cmd, g_out, signal, flags, index, column, goal, ctrl.obstacles_rejected)
+            return output
         ref = _make_reference(y, dy, ddy, Q_d, w_d, dw_d, time_scale, phase)
-        return _make_output(
-            t, tau_cmd, _readonly(g.view()), tau_task, tau_null, e_p, e_o, p, Q,
-            ref, signal, flags, index, int(out[F.S_COLUMN]), goal, ctrl.obstacles_rejected,
+        output = _make_output(
+            t, tau_cmd, g_out, tau_task, tau_null, e_p, e_o, p, Q, ref, signal, flags, index, column, goal,
+            ctrl.obstacles_rejected,
         )  # fmt: skip
+        if self.reuse_outputs:
+            self._reused = (output, ref)
+        return output
 
     def _signal(self, out: FloatArray, obstacles: Obstacles) -> AvoidanceSignal:
         """The avoidance signal of the tick (the field's buffers: views with ``reuse_outputs``, else copies)."""
@@ -212,17 +239,43 @@ class FusedTick:
             dm_dq, dq_obs, v_obs, capsule_min = self._work_views
         else:
             dm_dq, dq_obs, v_obs, capsule_min = (x.copy() for x in self._work)
-        closest = self._field._closest(int(out[F.S_BI]), int(out[F.S_BJ]), obstacles)
-        return _make_signal(
-            float(out[F.S_M]), dm_dq, dq_obs, v_obs, float(out[F.S_DMIN]), closest, capsule_min,
-            int(out[F.S_DROPPED]), float(out[F.S_PRINTED]), bool(out[F.S_CONTACT]), bool(out[F.S_SAT]),
-            float(out[F.S_DMDT]),
+        m, d_min, bi, bj, printed, sat, contact, dropped, dm_dt = out[: F.S_DMDT + 1].tolist()
+        closest = self._closest
+        if bi != closest[0] or bj != self._closest_column or obstacles is not self._closest_of:
+            closest = self._field._closest(int(bi), int(bj), obstacles) if bi >= 0.0 else _NO_PAIR
+            self._closest, self._closest_column, self._closest_of = closest, bj, obstacles
+        signal = self._signal_record
+        if self.reuse_outputs and signal is not None:
+            _set_signal(signal, m, d_min, closest, int(dropped), printed, contact != 0.0, sat != 0.0, dm_dt)
+            return signal
+        signal = _make_signal(
+            m, dm_dq, dq_obs, v_obs, d_min, closest, capsule_min, int(dropped), printed, contact != 0.0, sat != 0.0,
+            dm_dt,
         )  # fmt: skip
+        if self.reuse_outputs:
+            self._signal_record = signal
+        return signal
+
+    def _fixed_goal(self, dmp: Any, st: FloatArray) -> FloatArray:
+        """The goal of a fixed-goal movement for the outputs: one read-only copy while it stays the same (a reset or a
+        moving goal's step writes the DMP's state, so the value is compared, not only the DMP)."""
+        key = st[DK.G : DK.G + 3].tolist()
+        if dmp is not self._goal_dmp or key != self._goal_key:
+            self._goal = _readonly(st[DK.G : DK.G + 3].copy())
+            self._goal_dmp, self._goal_key = dmp, key
+        return self._goal
 
 
 _make_output = slot_constructor(ControlOutput)
 _make_reference = slot_constructor(Reference)
 _make_signal = slot_constructor(AvoidanceSignal)
+# reuse_outputs: what changes between ticks (the array fields are views of the output buffer, apart from these)
+_OUTPUT_PER_TICK = ("t", "tau_cmd", "tau_gravity", "avoidance", "flags", "dmp_index", "nullspace_column", "goal")
+_set_output = slot_setter(ControlOutput, (*_OUTPUT_PER_TICK, "obstacles_rejected"))
+_set_ref_scalars = slot_setter(Reference, ("time_scale", "x"))
+_set_signal = slot_setter(
+    AvoidanceSignal, ("m", "d_min", "closest", "dropped", "denominator_min", "contact", "saturated", "dm_dt")
+)
 
 
 def _readonly(a: FloatArray) -> FloatArray:

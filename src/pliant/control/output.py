@@ -15,9 +15,10 @@ class ControlOutput:
     """Everything one tick produced (the run log is these values over time).
 
     The torque and error arrays are read-only (``goal`` is the movement's goal as given: a moving goal's own
-    array). With ``Controller(reuse_outputs=True)`` they are views of the controller's output buffer and change at
-    the next ``step`` (the avoidance signal's also at a direct ``controller.avoidance.evaluate``; docs/algorithm.md
-    §1.6): keep a :meth:`copy` of an output you want to keep.
+    array). With ``Controller(reuse_outputs=True)`` the fused tick hands out the same record every tick (and the same
+    reference and avoidance signal), its arrays views of the controller's output buffer: all of it changes at the
+    next ``step`` (the avoidance signal's arrays also at a direct ``controller.avoidance.evaluate``;
+    docs/algorithm.md §1.6): keep a :meth:`copy` of an output you want to keep.
 
     Attributes:
         t: Time of the robot state [s].

@@ -105,7 +105,8 @@ def _finite_real(value: Real) -> bool:
 
 
 def _kernel_layout(a: FloatArray) -> bool:
-    return bool(a.flags.c_contiguous and a.flags.writeable)
+    # ``carray``: C-contiguous, aligned and writeable in one flags read (~0.1 us; two reads cost twice that)
+    return bool(a.flags.carray)
 
 
 class SafetyLayer:

@@ -19,7 +19,7 @@ from numba import njit
 
 from pliant.dmp.phase import time_scale, time_scale_rate
 from pliant.dmp.scaling import SCALE_NONE, scaling_matrix_nb
-from pliant.geometry.quaternion import jr_dot_nb, jr_inv_nb, jr_nb, mv3_nb, quat_exp_nb, quat_mul_nb
+from pliant.geometry._tuples import jr_dot_t, jr_inv_t, jr_t, mv3_t, quat_exp_t, quat_mul_t
 
 # ---- state vector ``st`` ----------------------------------------------------------------------------
 X, TAU, TAUD = 0, 1, 2
@@ -48,68 +48,94 @@ def _forcing(st: np.ndarray, mw: np.ndarray) -> None:
     """Eq. 17 for all 6 dimensions at ``st[X]``, unscaled, into ``st[FP:FP+6]``."""
     x = st[X]
     s = 0.0
-    acc = np.zeros(6)
+    a0 = a1 = a2 = a3 = a4 = a5 = 0.0  # scalars, not an array: no allocation per tick
     for i in range(mw.shape[0]):
         d = x - mw[i, 6]
         psi = math.exp(-mw[i, 7] * d * d)
         s += psi
-        for j in range(6):
-            acc[j] += psi * mw[i, j]
+        a0 += psi * mw[i, 0]
+        a1 += psi * mw[i, 1]
+        a2 += psi * mw[i, 2]
+        a3 += psi * mw[i, 3]
+        a4 += psi * mw[i, 4]
+        a5 += psi * mw[i, 5]
     f = x / (s + 1e-12)
-    for j in range(6):
-        st[FP + j] = f * acc[j]
+    st[FP], st[FP + 1], st[FP + 2] = f * a0, f * a1, f * a2
+    st[FP + 3], st[FP + 4], st[FP + 5] = f * a3, f * a4, f * a5
+
+
+@njit(cache=True, inline="always")
+def _dot3(a: np.ndarray, i: int, b: np.ndarray, j: int) -> float:
+    """``a[i:i+3] · b[j:j+3]``, summed from 0.0 left to right (as the loops it replaces)."""
+    acc = 0.0
+    for k in range(3):
+        acc += a[i + k] * b[j + k]
+    return acc
+
+
+@njit(cache=True, inline="always")
+def _vq(st: np.ndarray, cfg: np.ndarray, v_obs: np.ndarray) -> tuple[float, float, float]:
+    """The orientation share of ``v_obs``, mapped by ``J_r(e_Q)⁻¹`` in the exact-orientation mode."""
+    if cfg[EXACTQ] != 0.0:
+        return mv3_t(jr_inv_t(st[EQ], st[EQ + 1], st[EQ + 2]), v_obs[3], v_obs[4], v_obs[5])
+    return (v_obs[3], v_obs[4], v_obs[5])
 
 
 @njit(cache=True)
-def _rates(st: np.ndarray, cfg: np.ndarray, e_p: np.ndarray, v_obs: np.ndarray) -> np.ndarray:
-    """``[ż, ė, ż_Q, ė_Q]`` (12,) at the current state, with τ = st[TAU]."""
+def _rates(st: np.ndarray, cfg: np.ndarray, e_p: np.ndarray, v_obs: np.ndarray) -> tuple[float, ...]:
+    """``[ż, ė, ż_Q, ė_Q]`` (a 12-tuple) at the current state, with τ = st[TAU]."""
     tau = st[TAU]
     az, bz, ce, kv = cfg[AZ], cfg[BZ], cfg[CE], cfg[KV]
-    out = np.empty(12)
-    for i in range(3):
-        sf = 0.0
-        sq = 0.0
-        for j in range(3):
-            sf += cfg[SP + 3 * i + j] * st[FP + j]
-            sq += cfg[SQ + 3 * i + j] * st[FQ + j]
-        out[i] = (az * (bz * st[E + i] - st[Z + i] - ce * e_p[i]) + sf + st[ACC + i]) / tau
-        out[3 + i] = -(st[Z + i] + kv * v_obs[i]) / tau
-        out[6 + i] = (-az * (bz * st[EQ + i] + st[ZQ + i]) + sq) / tau
-    vq = v_obs[3:6].copy()
-    if cfg[EXACTQ] != 0.0:
-        vq = mv3_nb(jr_inv_nb(st[EQ : EQ + 3].copy()), vq)
-    for i in range(3):
-        out[9 + i] = (st[ZQ + i] - kv * vq[i]) / tau
-    return out
+    sf0, sf1, sf2 = _dot3(cfg, SP, st, FP), _dot3(cfg, SP + 3, st, FP), _dot3(cfg, SP + 6, st, FP)
+    sq0, sq1, sq2 = _dot3(cfg, SQ, st, FQ), _dot3(cfg, SQ + 3, st, FQ), _dot3(cfg, SQ + 6, st, FQ)
+    vq = _vq(st, cfg, v_obs)
+    return (
+        (az * (bz * st[E] - st[Z] - ce * e_p[0]) + sf0 + st[ACC]) / tau,
+        (az * (bz * st[E + 1] - st[Z + 1] - ce * e_p[1]) + sf1 + st[ACC + 1]) / tau,
+        (az * (bz * st[E + 2] - st[Z + 2] - ce * e_p[2]) + sf2 + st[ACC + 2]) / tau,
+        -(st[Z] + kv * v_obs[0]) / tau,
+        -(st[Z + 1] + kv * v_obs[1]) / tau,
+        -(st[Z + 2] + kv * v_obs[2]) / tau,
+        (-az * (bz * st[EQ] + st[ZQ]) + sq0) / tau,
+        (-az * (bz * st[EQ + 1] + st[ZQ + 1]) + sq1) / tau,
+        (-az * (bz * st[EQ + 2] + st[ZQ + 2]) + sq2) / tau,
+        (st[ZQ] - kv * vq[0]) / tau,
+        (st[ZQ + 1] - kv * vq[1]) / tau,
+        (st[ZQ + 2] - kv * vq[2]) / tau,
+    )
 
 
 @njit(cache=True)
 def dmp_evaluate(st: np.ndarray, cfg: np.ndarray, mw: np.ndarray, e_p: np.ndarray, v_obs: np.ndarray) -> None:
-    """Refresh the cached forcing and the reference block ``st[REF:]`` at the current state."""
+    """Refresh the cached forcing and the reference block ``st[REF:]`` at the current state (allocation-free)."""
     _forcing(st, mw)
     r = _rates(st, cfg, e_p, v_obs)
     tau, taud = st[TAU], st[TAUD]
-    e_q = st[EQ : EQ + 3].copy()
-    de_q = r[9:12].copy()
+    e0, e1, e2 = st[EQ], st[EQ + 1], st[EQ + 2]
+    d0, d1, d2 = r[9], r[10], r[11]  # ė_Q
     for i in range(3):
         dde = -(r[i] + taud * r[3 + i]) / tau
         st[REF + i] = st[G + i] - st[E + i]
         st[REF + 3 + i] = st[DG + i] - r[3 + i]
         st[REF + 6 + i] = st[DDG + i] - dde
-    dde_q = (r[6:9] - taud * de_q) / tau
-    q_d = quat_mul_nb(quat_exp_nb(-0.5 * e_q), cfg[QG : QG + 4])
-    j = jr_nb(e_q)
-    w_d = -mv3_nb(j, de_q)
-    jd = jr_dot_nb(e_q, de_q)
+    q_d = quat_mul_t(quat_exp_t(-0.5 * e0, -0.5 * e1, -0.5 * e2), (cfg[QG], cfg[QG + 1], cfg[QG + 2], cfg[QG + 3]))
+    j = jr_t(e0, e1, e2)
+    jw = mv3_t(j, d0, d1, d2)
+    w0, w1, w2 = -jw[0], -jw[1], -jw[2]
+    jd = jr_dot_t(e0, e1, e2, d0, d1, d2)
     if cfg[EXACTQ] != 0.0:
         # ω_d = (−J_r z_Q + k_v v_obs,Q)/τ exactly, so differentiate that form (v̇_obs neglected).
-        z_q = st[ZQ : ZQ + 3].copy()
-        dw_d = -(mv3_nb(jd, z_q) + mv3_nb(j, r[6:9].copy()) + taud * w_d) / tau
+        a = mv3_t(jd, st[ZQ], st[ZQ + 1], st[ZQ + 2])
+        b = mv3_t(j, r[6], r[7], r[8])
+        dw = (-(a[0] + b[0] + taud * w0) / tau, -(a[1] + b[1] + taud * w1) / tau, -(a[2] + b[2] + taud * w2) / tau)
     else:
-        dw_d = -mv3_nb(j, dde_q) - mv3_nb(jd, de_q)
-    st[REF + 9 : REF + 13] = q_d
-    st[REF + 13 : REF + 16] = w_d
-    st[REF + 16 : REF + 19] = dw_d
+        dde_q0, dde_q1, dde_q2 = (r[6] - taud * d0) / tau, (r[7] - taud * d1) / tau, (r[8] - taud * d2) / tau
+        a = mv3_t(j, dde_q0, dde_q1, dde_q2)
+        b = mv3_t(jd, d0, d1, d2)
+        dw = (-a[0] - b[0], -a[1] - b[1], -a[2] - b[2])
+    st[REF + 9], st[REF + 10], st[REF + 11], st[REF + 12] = q_d
+    st[REF + 13], st[REF + 14], st[REF + 15] = w0, w1, w2
+    st[REF + 16], st[REF + 17], st[REF + 18] = dw
 
 
 @njit(cache=True)
@@ -156,9 +182,7 @@ def dmp_step(
     st[TAUD] = time_scale_rate(e_tau, de_tau, cfg[TAU0], cfg[ASIG], cfg[CSIG], norm)
     # Semi-implicit Euler: velocities first, positions with the new velocities.
     r = _rates(st, cfg, e_p, v_obs)
-    vq = v_obs[3:6].copy()
-    if cfg[EXACTQ] != 0.0:
-        vq = mv3_nb(jr_inv_nb(st[EQ : EQ + 3].copy()), vq)
+    vq = _vq(st, cfg, v_obs)
     kv = cfg[KV]
     for i in range(3):
         st[Z + i] += dt * r[i]

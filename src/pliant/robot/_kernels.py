@@ -11,6 +11,14 @@ import numpy as np
 from numba import njit
 
 
+@njit(cache=True, inline="always")
+def _rot(R_links, i, r, c):
+    """Entry (r, c) of link i's world rotation; the identity for i = -1 (the base)."""
+    if i < 0:
+        return 1.0 if r == c else 0.0
+    return R_links[i, r, c]
+
+
 @njit(cache=True, fastmath=False)
 def chain_kinematics(
     q,  # (n,)
@@ -30,48 +38,48 @@ def chain_kinematics(
     R_links,  # out (n, 3, 3) world rotation of each link frame
 ):
     n = q.shape[0]
-    R = np.eye(3)
-    p = np.zeros(3)
-    axes = np.empty((n, 3))
-    Rn = np.empty((3, 3))
+    # No temporaries (an allocation costs ~25 ns): the running rotation is the last link's row of R_links (the
+    # identity before the first), the running position three scalars, a joint's axis column 2 of its rotation.
+    p0 = p1 = p2 = 0.0
     for i in range(n):
         # T <- T * placement_i * Rz(q_i)
-        for r in range(3):
-            acc = 0.0
-            for c in range(3):
-                acc += R[r, c] * place_p[i, c]
-            p[r] += acc
-        for r in range(3):
-            for c in range(3):
-                acc = 0.0
-                for k in range(3):
-                    acc += R[r, k] * place_R[i, k, c]
-                Rn[r, c] = acc
+        acc0 = acc1 = acc2 = 0.0
+        for c in range(3):
+            acc0 += _rot(R_links, i - 1, 0, c) * place_p[i, c]
+        for c in range(3):
+            acc1 += _rot(R_links, i - 1, 1, c) * place_p[i, c]
+        for c in range(3):
+            acc2 += _rot(R_links, i - 1, 2, c) * place_p[i, c]
+        p0 += acc0
+        p1 += acc1
+        p2 += acc2
         cq = np.cos(q[i])
         sq = np.sin(q[i])
         for r in range(3):
-            x = Rn[r, 0]
-            y = Rn[r, 1]
-            R[r, 0] = cq * x + sq * y
-            R[r, 1] = -sq * x + cq * y
-            R[r, 2] = Rn[r, 2]
-        for r in range(3):
-            origins[i, r] = p[r]
-            axes[i, r] = R[r, 2]
-            for c in range(3):
-                R_links[i, r, c] = R[r, c]
+            x = y = z = 0.0  # row r of R * place_R[i]
+            for k in range(3):
+                x += _rot(R_links, i - 1, r, k) * place_R[i, k, 0]
+            for k in range(3):
+                y += _rot(R_links, i - 1, r, k) * place_R[i, k, 1]
+            for k in range(3):
+                z += _rot(R_links, i - 1, r, k) * place_R[i, k, 2]
+            R_links[i, r, 0] = cq * x + sq * y
+            R_links[i, r, 1] = -sq * x + cq * y
+            R_links[i, r, 2] = z
+        origins[i, 0], origins[i, 1], origins[i, 2] = p0, p1, p2
+    p_last = (p0, p1, p2)
     for r in range(3):
-        acc = p[r]
+        acc = p_last[r]
         for c in range(3):
-            acc += R[r, c] * flange[c]
+            acc += R_links[n - 1, r, c] * flange[c]
         origins[n, r] = acc
         for c in range(3):
-            R_ee[r, c] = R[r, c]
+            R_ee[r, c] = R_links[n - 1, r, c]
     pe = origins[n]
     for k in range(n):
-        z0 = axes[k, 0]
-        z1 = axes[k, 1]
-        z2 = axes[k, 2]
+        z0 = R_links[k, 0, 2]
+        z1 = R_links[k, 1, 2]
+        z2 = R_links[k, 2, 2]
         d0 = pe[0] - origins[k, 0]
         d1 = pe[1] - origins[k, 1]
         d2 = pe[2] - origins[k, 2]
@@ -97,9 +105,9 @@ def chain_kinematics(
                     J_A[ci, r, k] = 0.0
                     J_B[ci, r, k] = 0.0
                 continue
-            z0 = axes[k, 0]
-            z1 = axes[k, 1]
-            z2 = axes[k, 2]
+            z0 = R_links[k, 0, 2]
+            z1 = R_links[k, 1, 2]
+            z2 = R_links[k, 2, 2]
             for which in range(2):
                 P = cap_A[ci] if which == 0 else cap_B[ci]
                 d0 = P[0] - origins[k, 0]
