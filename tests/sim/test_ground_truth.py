@@ -11,6 +11,7 @@ from pliant.geometry.obstacles import Obstacles
 from pliant.robot.description import Q_START
 from pliant.robot.model import RobotModel
 from pliant.sim.cell import SphereBody, build_cell
+from pliant.sim.ground_truth import GroundTruth, _rows
 from pliant.sim.scene import PlantOptions
 
 HAND = BodyRegion.parse("hand")
@@ -178,3 +179,21 @@ def test_columns_must_name_every_row_once():
             capsules=[CapsuleBody("bar", 0.03, (0.0, 0.5, 0.0))],
             columns=[("sphere", 0), ("sphere", 0)],
         )
+
+
+def test_place_writes_the_mocap_rows_through_the_plants_view_in_any_row_order():
+    """Consecutive mocap rows are written as a slice, others by index: the same rows either way."""
+    assert _rows(np.array([2, 3, 4])) == slice(2, 5)
+    np.testing.assert_array_equal(_rows(np.array([4, 2])), [4, 2])
+    assert isinstance(_rows(np.array([], dtype=np.intp)), np.ndarray)
+    cell = build_cell([SphereBody("ball", 0.05), SphereBody("far", 0.1)])
+    plant = cell.make_plant(0.001, Q_START)
+    assert np.shares_memory(plant.mocap_pos, plant.data.mocap_pos)
+    gt = cell.ground_truth
+    names = [cell.model.geom(int(g)).name for g in gt._cap]
+    centers = np.array([[0.45, 0.25, 0.55], [1.5, -1.0, 0.3]])
+    for order in (["ball", "far"], ["far", "ball"]):
+        swapped = GroundTruth(cell.model, names, order)
+        swapped.place(plant, centers)
+        rows = [plant.mocap_index(n) for n in order]
+        np.testing.assert_array_equal(plant.data.mocap_pos[rows], centers)

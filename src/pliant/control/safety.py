@@ -263,7 +263,9 @@ class SafetyLayer:
         if type(obstacles) is not Obstacles:
             return f"not an Obstacles: {type(obstacles).__name__}"
         ts = obstacles.timestamp
-        if ts is not None and (isinstance(ts, bool) or not isinstance(ts, Real) or not _finite_real(ts)):
+        if ts is None or (type(ts) is float and math.isfinite(ts)):  # the common cases first (the ABC check: ~0.3 us)
+            pass
+        elif isinstance(ts, bool) or not isinstance(ts, Real) or not _finite_real(ts):
             return f"time stamp not a finite real number: {ts!r}"
         o = obstacles
         try:

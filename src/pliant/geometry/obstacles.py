@@ -7,6 +7,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from pliant._records import slot_constructor
 from pliant._types import FloatArray, IntArray
 from pliant._validate import as_array
 from pliant.errors import ShapeError
@@ -194,29 +195,21 @@ class Obstacles:
         Perception makes one of these per control tick; validation would cost ~14 us of the tick. Boxes left
         out (``None``) mean no boxes (shared empty arrays); velocities left out are zeros, ids the row index.
         """
-        obj = object.__new__(cls)
-        set_ = object.__setattr__
-        set_(obj, "sphere_centers", sphere_centers)
-        set_(obj, "sphere_radii", sphere_radii)
-        set_(obj, "sphere_velocities", sphere_velocities)
-        set_(obj, "plane_points", plane_points)
-        set_(obj, "plane_normals", plane_normals)
-        set_(obj, "plane_influence", plane_influence)
-        set_(obj, "capsule_A", capsule_A)
-        set_(obj, "capsule_B", capsule_B)
-        set_(obj, "capsule_radii", capsule_radii)
-        set_(obj, "timestamp", timestamp)
-        set_(obj, "box_centers", _NO_ROWS3 if box_centers is None else box_centers)
-        set_(obj, "box_rotations", _NO_ROWS33 if box_rotations is None else box_rotations)
-        set_(obj, "box_half_extents", _NO_ROWS3 if box_half_extents is None else box_half_extents)
-        k, m = capsule_A.shape[0], obj.box_centers.shape[0]
-        set_(obj, "capsule_velocities_A", _zeros3(k) if capsule_velocities_A is None else capsule_velocities_A)
-        set_(obj, "capsule_velocities_B", _zeros3(k) if capsule_velocities_B is None else capsule_velocities_B)
-        set_(obj, "box_velocities", _zeros3(m) if box_velocities is None else box_velocities)
-        set_(obj, "sphere_ids", sphere_ids)
-        set_(obj, "capsule_ids", capsule_ids)
-        set_(obj, "box_ids", box_ids)
-        return obj
+        if box_centers is None:
+            box_centers = _NO_ROWS3
+        k, m = capsule_A.shape[0], box_centers.shape[0]
+        # The generated constructor (pliant._records), all fields positionally: about twice per control tick, and
+        # ~1.3 us less than 19 object.__setattr__ calls by name.
+        return _make(
+            sphere_centers, sphere_radii, sphere_velocities, plane_points, plane_normals, plane_influence, capsule_A,
+            capsule_B, capsule_radii, timestamp, box_centers,
+            _NO_ROWS33 if box_rotations is None else box_rotations,
+            _NO_ROWS3 if box_half_extents is None else box_half_extents,
+            _zeros3(k) if capsule_velocities_A is None else capsule_velocities_A,
+            _zeros3(k) if capsule_velocities_B is None else capsule_velocities_B,
+            _zeros3(m) if box_velocities is None else box_velocities,
+            sphere_ids, capsule_ids, box_ids,
+        )  # fmt: skip
 
     @classmethod
     def none(cls) -> Obstacles:
@@ -345,6 +338,10 @@ class Obstacles:
             box_ids=None if self.box_ids is None else self.box_ids[b_ok],
         )
         return clean, dropped
+
+
+#: ``Obstacles`` from all of its fields, positionally and unchecked (:meth:`Obstacles.trusted`'s order is the fields').
+_make = slot_constructor(Obstacles)
 
 
 def _same(kind: str, n: int, **arrays: FloatArray | IntArray | None) -> None:

@@ -66,6 +66,21 @@ class _Frame(NamedTuple):
     delay: float
 
 
+def _direct(m: PerceptionModel) -> bool:
+    """Whether ``m`` is an ideal sensor without delay (no noise, drops, blackouts, outliers, latency or jitter): it
+    delivers each frame in the tick it is taken and draws no random number, so :meth:`Perception.step` skips the
+    frame queue for it."""
+    return (
+        m.latency == 0.0
+        and m.latency_jitter == 0.0
+        and m.noise_std == 0.0
+        and m.dropout == 0.0
+        and not m.blackouts
+        and m.outlier_probability == 0.0
+        and not m.outlier_events
+    )
+
+
 def _mask(mask: ArrayLike | None, n: int, name: str) -> BoolArray:
     if mask is None:
         return np.ones(n, dtype=bool)
@@ -169,6 +184,7 @@ class Perception:
         self._det_b: BoolArray = np.zeros(0, dtype=bool)
         self._started = False
         self._all_detected = True
+        self._direct_model, self._direct = self.model, _direct(self.model)
         self._n_noise_rows = self._n_box = 0
         # Scripted events, in time order: (time, perceived rows in the outlier row order, displacement).
         self._events: deque[tuple[float, tuple[int, ...], FloatArray]] = deque()
@@ -360,10 +376,16 @@ class Perception:
                 f"{truth.n_capsules} and {truth.n_boxes}"
             )
         m = self.model
+        if m is not self._direct_model:  # a model set after the reset
+            self._direct_model, self._direct = m, _direct(m)
         jitter = m.latency_jitter > 0.0
         k = math.floor(t * m.rate + _EPS_T)
         if k > self._last_k:
             self._last_k = k
+            if self._direct:  # what _take, the queue and _due_fifo do for it: the frame of now, delivered now
+                self.frames_taken += 1
+                self._held = self._deliver(self._frame(t, truth, None), truth)
+                return self._held
             frame = self._take(t, truth)
             if frame is None and self._held is None and not self._queue and not self._heap:
                 frame = self._frame(t, truth, None)  # the first frame is never lost: start from the truth
@@ -379,30 +401,20 @@ class Perception:
         else:
             due = self._due_fifo(t)
         if due is not None:
-            assert truth.plane_influence is not None
-            self._held = Obstacles.trusted(
-                sphere_centers=due.centers,
-                sphere_radii=due.radii,
-                sphere_velocities=due.velocities,
-                plane_points=truth.plane_points,
-                plane_normals=truth.plane_normals,
-                plane_influence=truth.plane_influence,
-                capsule_A=due.A,
-                capsule_B=due.B,
-                capsule_radii=due.capsule_radii,
-                box_centers=due.box_centers,
-                box_rotations=due.box_rotations,
-                box_half_extents=due.box_half_extents,
-                timestamp=due.t,
-                capsule_velocities_A=due.velocities_A,
-                capsule_velocities_B=due.velocities_B,
-                box_velocities=due.box_velocities,
-                sphere_ids=self._ids[0],
-                capsule_ids=self._ids[1],
-                box_ids=self._ids[2],
-            )
+            self._held = self._deliver(due, truth)
         assert self._held is not None
         return self._held
+
+    def _deliver(self, due: _Frame, truth: Obstacles) -> Obstacles:
+        """The obstacles of the delivered frame ``due``, with this tick's planes from ``truth`` (known, not sensed)."""
+        assert truth.plane_influence is not None
+        ids = self._ids
+        # positional: a call with 19 keywords costs about a microsecond more, once per delivered frame
+        return Obstacles.trusted(
+            due.centers, due.radii, due.velocities, truth.plane_points, truth.plane_normals, truth.plane_influence,
+            due.A, due.B, due.capsule_radii, due.t, due.box_centers, due.box_rotations, due.box_half_extents,
+            due.velocities_A, due.velocities_B, due.box_velocities, ids[0], ids[1], ids[2],
+        )  # fmt: skip
 
     @property
     def dropout_fraction(self) -> float:

@@ -13,7 +13,7 @@ makes :func:`truth_table` return None: the caller evaluates the scene per tick.
 from __future__ import annotations
 
 import math
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -86,46 +86,31 @@ class TruthTable:
             box_half_extents=scene._box_half,
             timestamp=0.0,
         )
-        # Per tick, the fields that change are set on a fresh object (ObstacleScene.truth's, without a call with
-        # 16 keywords); the others are the scene's arrays, as in truth().
-        self._fixed = tuple((_SLOTS[f], getattr(template, f)) for f in Obstacles.__slots__ if f in _FIXED)
-        self._moving = tuple((_SLOTS[f], rows[r]) for f, r in _MOVING)
-        self._stamp = _SLOTS["timestamp"]
+        # Per tick, the moving fields are rows of the tables; the others are the scene's arrays, as in truth().
+        self._rows = tuple(rows[r] for r in _MOVING)
+        t = template
+        assert t.plane_influence is not None  # the scene's plane has its influence filled in
+        self._fixed = (
+            t.sphere_radii, t.plane_points, t.plane_normals, t.plane_influence, t.capsule_radii, t.box_rotations,
+            t.box_half_extents,
+        )  # fmt: skip
 
     def __len__(self) -> int:
         return self.n
 
     def obstacles(self, k: int) -> Obstacles:
         """Tick ``k``'s truth, as :meth:`ObstacleScene.truth` at ``times[k]`` returns it (arrays: row views)."""
-        obj = object.__new__(Obstacles)
-        for slot, value in self._fixed:
-            slot.__set__(obj, value)
-        for slot, table in self._moving:
-            slot.__set__(obj, table[k])
-        self._stamp.__set__(obj, self.time_list[k])
-        return obj
+        c, v, a, b, va, vb, bc, bv = self._rows
+        r, pp, pn, pi, cr, rot, half = self._fixed
+        # positional, in Obstacles.trusted's order (a call with 16 keywords costs about a microsecond more)
+        return Obstacles.trusted(
+            c[k], r, v[k], pp, pn, pi, a[k], b[k], cr, self.time_list[k], bc[k], rot, half, va[k], vb[k], bv[k]
+        )
 
 
-#: The slot descriptors of Obstacles' fields (their ``__set__`` writes a field of a frozen instance).
-_SLOTS: dict[str, Any] = {f: Obstacles.__dict__[f] for f in Obstacles.__slots__}
-#: Obstacles fields that are the same arrays at every tick (the scene's radii, extents, rotations, planes, ids).
-_FIXED = frozenset(
-    {
-        "sphere_radii", "plane_points", "plane_normals", "plane_influence", "capsule_radii", "box_rotations",
-        "box_half_extents", "sphere_ids", "capsule_ids", "box_ids",
-    }
-)  # fmt: skip
-#: Obstacles fields that are table rows: (field, table).
-_MOVING = (
-    ("sphere_centers", "centers"),
-    ("sphere_velocities", "velocities"),
-    ("capsule_A", "capsule_A"),
-    ("capsule_B", "capsule_B"),
-    ("capsule_velocities_A", "capsule_v"),
-    ("capsule_velocities_B", "capsule_v"),
-    ("box_centers", "box_centers"),
-    ("box_velocities", "box_v"),
-)
+#: The tables of the moving fields, in ``obstacles``' order: sphere centres and velocities, capsule endpoints A
+#: and B, their velocities (one table for both), box centres and velocities.
+_MOVING = ("centers", "velocities", "capsule_A", "capsule_B", "capsule_v", "capsule_v", "box_centers", "box_v")
 
 
 def _tracks(tracks: tuple[Motion, ...], t: FloatArray) -> tuple[FloatArray, FloatArray] | None:

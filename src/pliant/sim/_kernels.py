@@ -41,6 +41,11 @@ def _min_into(x, m):  # pragma: no cover - jitted
 @njit(cache=True)
 def record_truth(
     i,
+    centers,
+    radii,
+    has_plane,
+    forces,
+    floor,
     geom_xpos,
     geom_xmat,
     xpos,
@@ -50,14 +55,9 @@ def record_truth(
     cap,
     half,
     radius,
-    centers,
-    radii,
     phys_slot,
     phys_body,
     elbow_body,
-    has_plane,
-    forces,
-    floor,
     A,
     B,
     dist,
@@ -80,7 +80,8 @@ def record_truth(
     centres (a physical body's where its springs carried it), the signed capsule-sphere distances of
     :func:`pliant.geometry.distances.capsule_sphere_distance_unchecked` (``capsule_sphere_witness`` with no
     previous normal), their minima per capsule and per obstacle, the table clearance (``has_plane``), the elbow,
-    the contact forces ``forces`` (P,) and ``floor`` computed by the caller, and the scene's pose.
+    the contact forces ``forces`` (P,) and ``floor`` computed by the caller, and the scene's pose. The tick's
+    values come first, the arrays that stay the same for a run after them (the caller passes those as one tuple).
     """
     geom_capsule_endpoints(geom_xpos, geom_xmat, cap, half, A, B)
     n_c, n_s = cap.shape[0], centers.shape[0]

@@ -99,6 +99,8 @@ class GroundTruth:
         self._phys_geom = {pb.geom_id: i for i, pb in enumerate(self.physical)}
         self._sphere_mocap = _mocap_ids(model, sphere_mocap)
         self._box_mocap = _mocap_ids(model, box_mocap)
+        # the rows place() writes: a slice where the bodies are consecutive mocap rows (a third of the cost)
+        self._sphere_rows, self._box_rows = _rows(self._sphere_mocap), _rows(self._box_mocap)
         self._elbow = model.body(elbow_body).id
         self._floor = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, FLOOR_GEOM)
         self._force6 = np.zeros(6)
@@ -151,16 +153,16 @@ class GroundTruth:
         ``(capsule_A[k] + capsule_B[k]) / 2`` and obstacle box m to ``box_centers[m]`` [m]; their orientations are
         the geoms' own (fixed when the cell is built).
         """
-        d = plant.data
+        pos = plant.mocap_pos  # a view made once: each data.mocap_pos makes a new array object
         if self._sphere_mocap.size:
-            d.mocap_pos[self._sphere_mocap] = spheres
+            pos[self._sphere_rows] = spheres
         if boxes is not None and self._box_mocap.size:
-            d.mocap_pos[self._box_mocap] = boxes
+            pos[self._box_rows] = boxes
         if truth is not None:
             if self._ocap_mocap.size:
-                d.mocap_pos[self._ocap_mocap] = 0.5 * (truth.capsule_A + truth.capsule_B)
+                pos[self._ocap_mocap] = 0.5 * (truth.capsule_A + truth.capsule_B)
             if self._obox_mocap.size:
-                d.mocap_pos[self._obox_mocap] = truth.box_centers
+                pos[self._obox_mocap] = truth.box_centers
 
     def capsules(self, plant: MuJoCoPlant) -> tuple[FloatArray, FloatArray]:
         """The robot's capsule endpoints (C, 3) each [m] as MuJoCo placed them (fresh arrays)."""
@@ -287,6 +289,13 @@ def _column_order(
             f"as (shape, row) pairs, got {cols}"
         )
     return tuple(cols), np.array([start[k] + i for k, i in cols], dtype=np.intp)
+
+
+def _rows(ids: NDArray[np.intp]) -> slice | NDArray[np.intp]:
+    """``ids`` as a slice when they are consecutive ascending rows (the same rows, written faster), else ``ids``."""
+    if ids.size and np.array_equal(ids, np.arange(ids[0], ids[0] + ids.size)):
+        return slice(int(ids[0]), int(ids[0]) + ids.size)
+    return ids
 
 
 def _mocap_ids(model: mujoco.MjModel, bodies: Sequence[str]) -> NDArray[np.intp]:

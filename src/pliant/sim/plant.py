@@ -46,6 +46,8 @@ class MuJoCoPlant:
             (self.data.qpos[qi], self.data.qvel[vi]) if isinstance(qi, slice) and isinstance(vi, slice) else None
         )
         self._ctrl = self.data.ctrl[: self.n]
+        #: ``data.mocap_pos`` (nmocap, 3) [m] as one view made here (the ground truth moves the obstacles through it).
+        self.mocap_pos: FloatArray = self.data.mocap_pos
         self._flange_site = model.site(FLANGE_SITE).id
         self._flange_body = int(model.site_bodyid[self._flange_site])
         self._force = np.zeros(3)

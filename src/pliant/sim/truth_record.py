@@ -38,22 +38,21 @@ class TruthRecorder:
             gt._order, np.arange(len(gt._columns))
         )
         n_c, n_p = len(gt._cap), len(gt.physical)
-        self._static = (
+        c = channels
+        # the kernel's arguments that stay the same for the run, in its order, as one tuple (a tick passes six more)
+        self._fixed = (
             d.geom_xpos, d.geom_xmat, d.xpos, d.qpos, d.mocap_pos, d.mocap_quat, gt._cap, gt._half, gt._radius,
-        )  # fmt: skip
-        self._phys = (
             np.array([pb.slot for pb in gt.physical], dtype=np.int64),
             np.array([pb.body_id for pb in gt.physical], dtype=np.int64),
             int(gt._elbow),
-        )
-        self._work = (np.empty((n_c, 3)), np.empty((n_c, 3)), np.empty((n_c, len(gt._columns))))
-        c = channels
-        self._out = tuple(
-            c[k]
-            for k in (
-                "true_clearance", "obstacle_clearance", "table_clearance", "obstacle_centers", "obstacle_radii",
-                "elbow", "contact_force", "table_contact_force", "sim_qpos", "mocap_pos", "mocap_quat",
-            )
+            np.empty((n_c, 3)), np.empty((n_c, 3)), np.empty((n_c, len(gt._columns))),  # A, B, distances
+            *(
+                c[k]
+                for k in (
+                    "true_clearance", "obstacle_clearance", "table_clearance", "obstacle_centers", "obstacle_radii",
+                    "elbow", "contact_force", "table_contact_force", "sim_qpos", "mocap_pos", "mocap_quat",
+                )
+            ),
         )  # fmt: skip
         self._zeros = np.zeros(n_p)
         robot = np.zeros(m.ngeom, dtype=bool)
@@ -78,10 +77,8 @@ class TruthRecorder:
         tissue = self._plant.tissue
         if tissue is not None:  # the bodies' tissue springs, in physical order
             forces = forces + tissue.forces
-        record_truth(
-            i, *self._static, truth.sphere_centers, truth.sphere_radii, *self._phys, truth.n_planes > 0, forces,
-            floor, *self._work, *self._out,
-        )  # fmt: skip
+        has_plane = truth.plane_points.shape[0] > 0
+        record_truth(i, truth.sphere_centers, truth.sphere_radii, has_plane, forces, floor, *self._fixed)
 
     def _contact_forces(self, d: mujoco.MjData, hits: np.ndarray, geoms: np.ndarray) -> tuple[FloatArray, float]:
         """The normal forces of the robot's contacts ``hits`` summed as ``GroundTruth._contact_forces`` sums them."""
