@@ -320,3 +320,14 @@ def test_limits_and_gains_changed_at_run_time_hold_on_both_paths(robot):
     assert fused._fused is not None and fused._fused.ticks == 60
     with pytest.raises(AttributeError):
         fused.params = ControllerParams()  # type: ignore[misc]
+
+
+def test_every_scalar_slot_of_the_arena_is_set(robot, monkeypatch):
+    """The SC_* indices (control/_fused.py) and the arena's list of them (control/_arena.py) are kept in step by
+    hand: a slot the list misses stops the build instead of reaching the kernel as 0."""
+    from pliant.control import _fused as F
+
+    n = F.N_SCALAR_PARAMS
+    monkeypatch.setattr(F, "N_SCALAR_PARAMS", n + 1)  # one slot more than the list sets
+    with pytest.raises(RuntimeError, match=rf"scalar slots \[{n}\]"):
+        _pair(robot, Q_START, avoidance=AvoidanceParams())

@@ -25,7 +25,7 @@ def _scalars(ctrl: Controller, field: AvoidanceField, use_avoidance: bool) -> Fl
     """The ``SC_*`` scalars: the stages' flags and gains, then the avoidance kernel's parameters."""
     prm, nul, imp = ctrl.params, ctrl.nullspace, ctrl.impedance
     kp = field._params_args  # KernelParams as a plain tuple (its 11 scalars, 2 arrays, 3 scalars)
-    sc = np.zeros(F.N_SCALAR_PARAMS)
+    sc = np.full(F.N_SCALAR_PARAMS, np.nan)  # NaN until set: a slot the list below misses fails the build
     sc[F.SC_TURNED] = ctrl.robot._flange_rotation is not None
     sc[F.SC_USE_AVOID] = use_avoidance
     sc[F.SC_BAND], sc[F.SC_USE_NULL], sc[F.SC_DN] = imp._band, prm.use_nullspace, nul.damping
@@ -36,6 +36,9 @@ def _scalars(ctrl: Controller, field: AvoidanceField, use_avoidance: bool) -> Fl
     sc[F.SC_RHO : F.SC_SOFT + 1] = kp[:10]  # rho, d_min, kappa, lambda_c, influence, box_influence, beta, law, ...
     sc[F.SC_MAX_TASK_SPEED] = kp[10]
     sc[F.SC_VEL_AWARE], sc[F.SC_VEL_GAIN], sc[F.SC_VEL_LAMBDA] = kp[13], kp[14], kp[15]
+    unset = np.flatnonzero(np.isnan(sc))
+    if unset.size:  # the SC_* indices of _fused.py and this list are kept in step by hand
+        raise RuntimeError(f"fused tick: scalar slots {unset.tolist()} of {F.N_SCALAR_PARAMS} (SC_*) were not set")
     return sc
 
 

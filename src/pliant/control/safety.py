@@ -48,6 +48,7 @@ _F = SimpleNamespace(**{name: int(member) for name, member in SafetyFlag.__membe
 #: Builds a record from a tuple, as ``NamedTuple._make`` does, without the generated ``__new__`` (~2x faster;
 #: the hot paths make one record per tick).
 _new = tuple.__new__
+_F64 = np.dtype(np.float64)
 _set = object.__setattr__
 
 
@@ -193,6 +194,23 @@ class SafetyLayer:
             The verdict: the state to control with (``None``: hold), the sound measurement for the hold, the
             time to report and the flags of the check.
         """
+        if type(state) is RobotState and not self.fault:  # the common case in one test (~0.6 us less per tick)
+            q, dq, t = state.q, state.dq, state.t
+            if (
+                type(t) is float
+                and t > self.last_t
+                and math.isfinite(t)
+                and type(q) is np.ndarray
+                and type(dq) is np.ndarray
+                and q.dtype == _F64 == dq.dtype
+                and q.shape == self._q_lo.shape == dq.shape
+                and q.flags.carray
+                and dq.flags.carray
+                and state_check(q, dq, self._q_lo, self._q_hi, self.params.state_position_margin, self._dq_max) == 0
+            ):
+                self.missed = 0
+                self.last_t = t
+                return _new(StateVerdict, (state, state, t, _F.NONE))
         flags = _F.FAULT if self.fault else _F.NONE
         if state is None:
             return StateVerdict(None, None, self._report_t(None), flags | self._miss(_F.PACKET_LOST, "packet lost"))
