@@ -13,6 +13,7 @@ import pytest
 
 from pliant import benchmark, warmup
 from pliant.cli import main
+from pliant.errors import ConfigError
 from pliant.scenarios import registry
 
 
@@ -95,14 +96,13 @@ def test_bench_prints_every_figure_in_mj_step_medians_and_writes_json(capsys, tm
         assert loop["real_time_factor"] > 0 and loop["x_mj_step"] == pytest.approx(loop["us_per_tick"] / step)
 
 
-def test_rebuild_deletes_pliants_cached_kernels_only(tmp_path, monkeypatch, capsys):
-    """In a cache folder of its own (numba's CACHE_DIR layout): pliant's kernel files go, another package's stay,
-    then the items run (stubbed here: compiling is what the other tests do)."""
+def _fake_cache(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> tuple[list[Path], Path]:
+    """pliant's kernel files in a cache folder of its own (numba's CACHE_DIR layout), and another package's file."""
     from numba.core import config
     from numba.core.caching import _CacheLocator
 
     monkeypatch.setattr(config, "CACHE_DIR", str(tmp_path))
-    package = Path(warmup.__file__).resolve().parent
+    package = Path(os.path.abspath(os.path.dirname(warmup.__file__)))  # as numba sees it (symlinks kept)
     ours = []
     for folder in (package, package / "control", package / "dmp"):
         cache = tmp_path / _CacheLocator.get_suitable_cache_subpath(str(folder / "x.py"))
@@ -112,9 +112,44 @@ def test_rebuild_deletes_pliants_cached_kernels_only(tmp_path, monkeypatch, caps
     foreign.parent.mkdir()
     for f in [*ours, foreign]:
         f.write_bytes(b"cached")
+    return ours, foreign
+
+
+def test_rebuild_deletes_pliants_cached_kernels_only_then_compiles_in_a_new_interpreter(tmp_path, monkeypatch, capsys):
+    """The kernels this process holds in memory would not be written back: the items run in a child process,
+    started after the deletion (stubbed here; compiling is what the other tests do)."""
+    ours, foreign = _fake_cache(tmp_path, monkeypatch)
     assert warmup.cached_kernel_files() == sorted(ours)
-    ran = []
-    monkeypatch.setattr(warmup, "warm", lambda spec, overrides, ticks: ran.append(spec) or ticks)
+    calls = []
+
+    class Child:
+        def __init__(self, cmd, **kwargs):
+            calls.append((cmd, [f.exists() for f in ours]))
+            self.stdout = iter(["  [1/1] s1_three_spheres   1.0 s\n", "pliant warmup: done in 1.0 s\n"])
+
+        def wait(self):
+            return 0
+
+    monkeypatch.setattr(warmup.subprocess, "Popen", Child)
     warmup.warmup(["s1_three_spheres"], ticks=2, rebuild=True)
-    assert f"deleted {len(ours)} cached kernel file(s)" in capsys.readouterr().out
-    assert not any(f.exists() for f in ours) and foreign.exists() and ran == ["s1_three_spheres"]
+    out = capsys.readouterr().out.splitlines()
+    assert out[0] == f"pliant warmup: deleted {len(ours)} cached kernel file(s)"
+    assert out[1].startswith("  [1/1] s1_three_spheres") and out[2].startswith("pliant warmup: done in")
+    ((cmd, existing),) = calls
+    assert cmd[1:] == ["-m", "pliant", "warmup", "--ticks", "2", "--only", "s1_three_spheres"]
+    assert not any(existing) and foreign.exists()
+
+
+def test_rebuild_says_which_files_it_could_not_delete(tmp_path, monkeypatch):
+    ours, _ = _fake_cache(tmp_path, monkeypatch)
+    real_unlink = Path.unlink
+
+    def unlink(self, missing_ok=False):
+        if self == ours[1]:
+            raise PermissionError(13, "Permission denied")
+        real_unlink(self, missing_ok=missing_ok)
+
+    monkeypatch.setattr(Path, "unlink", unlink)
+    with pytest.raises(ConfigError, match=rf"could not delete 1 of {len(ours)} cached kernel files .*Permission"):
+        warmup.clear_cache()
+    assert not ours[0].exists() and ours[1].exists()  # it went on past the failure

@@ -50,8 +50,8 @@ def slot_setter(cls: type[T], names: tuple[str, ...]) -> Callable[..., None]:
     if unknown:
         raise TypeError(f"{cls.__name__}: expected field names, got {unknown}")
     namespace: dict[str, Any] = {f"_set_{n}": getattr(cls, n).__set__ for n in names}
-    body = "".join(f"    _set_{n}(o, {n})\n" for n in names)
-    exec(f"def set_fields(o, {', '.join(names)}):\n{body}", namespace)
+    body = "".join(f"    _set_{n}(_record_, {n})\n" for n in names)  # a name no field has (a field ``o``...)
+    exec(f"def set_fields(_record_, {', '.join(names)}):\n{body}", namespace)
     setter: Callable[..., None] = namespace["set_fields"]
     setter.__doc__ = f"Write {', '.join(names)} of a {cls.__name__} in place (unchecked)."
     return setter

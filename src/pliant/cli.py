@@ -546,7 +546,9 @@ def _add_warmup(sub: Subparsers) -> argparse.ArgumentParser:
     p.add_argument("--ticks", type=int_at_least(1), default=DEFAULT_TICKS, help="control ticks per scenario (>= 1)")
     p.add_argument("--campaign", action="store_true", help="also the campaign's controller variants (on S1)")
     p.add_argument(
-        "--rebuild", action="store_true", help="delete pliant's cached kernels first (after editing a kernel)"
+        "--rebuild",
+        action="store_true",
+        help="delete all of pliant's cached kernels first, then compile (after editing a kernel, editable install)",
     )
     p.add_argument("--quiet", action="store_true", help="print nothing but errors")
     p.set_defaults(func=_cmd_warmup)

@@ -18,6 +18,9 @@ cache filled by one installation is not used by another.
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -67,11 +70,16 @@ def cache_location() -> str:
 
 
 def cached_kernel_files() -> list[Path]:
-    """pliant's compiled kernels in numba's cache (index ``.nbi`` and data ``.nbc`` files)."""
+    """pliant's compiled kernels in numba's cache (index ``.nbi`` and data ``.nbc`` files).
+
+    Looks where numba writes them: next to the sources, or below ``NUMBA_CACHE_DIR``. (numba's last resort, a
+    user-wide cache for sources whose folder is not writable, is not searched.)
+    """
     from numba.core import config
     from numba.core.caching import _CacheLocator
 
-    package = Path(__file__).resolve().parent
+    # the path as numba sees it: os.path.abspath, symlinks kept (its cache folder names hash this path)
+    package = Path(os.path.abspath(os.path.dirname(__file__)))
     folders = [package, *(p for p in package.rglob("*") if p.is_dir() and p.name != "__pycache__")]
     where = getattr(config, "CACHE_DIR", "")
     if where:  # numba's folder per source folder: its name and a hash of its path (numba.core.caching)
@@ -79,6 +87,29 @@ def cached_kernel_files() -> list[Path]:
     else:
         roots = [f / "__pycache__" for f in folders]
     return sorted(f for root in roots for f in root.glob("*.nb[ic]"))
+
+
+def clear_cache() -> int:
+    """Delete pliant's cached kernels (:func:`cached_kernel_files`); returns how many files went.
+
+    Raises:
+        ConfigError: files that could not be deleted (how many, and the first with its reason).
+    """
+    from pliant.errors import ConfigError
+
+    files = cached_kernel_files()
+    failed: list[tuple[Path, OSError]] = []
+    for f in files:
+        try:
+            f.unlink(missing_ok=True)
+        except OSError as exc:
+            failed.append((f, exc))
+    if failed:
+        path, error = failed[0]
+        raise ConfigError(
+            f"could not delete {len(failed)} of {len(files)} cached kernel files (first: {path}: {error.strerror})"
+        )
+    return len(files)
 
 
 def warmup(
@@ -91,17 +122,22 @@ def warmup(
 ) -> float:
     """Run every warm-up item (:func:`items`), one progress line each; returns the total wall time [s].
 
-    ``rebuild``: delete pliant's cached kernels first (:func:`cached_kernel_files`), so that every kernel compiles
-    from the sources as they are now.
+    ``rebuild``: delete pliant's cached kernels first (all of them, whatever ``only`` names: :func:`clear_cache`) and
+    compile in a fresh interpreter (this one may hold kernels in memory that it would not write back).
+
+    Raises:
+        ScenarioError: a name in ``only`` that is neither a shipped scenario nor a scenario file.
+        ConfigError: with ``rebuild``, cached files that cannot be deleted, or a warm-up that fails.
     """
     start = time.perf_counter()
     runs = items(only, campaign)
     say = progress if progress is not None else (lambda line: None)
     if rebuild:
-        stale = cached_kernel_files()
-        for f in stale:
-            f.unlink(missing_ok=True)
-        say(f"pliant warmup: deleted {len(stale)} cached kernel file(s)")
+        say(f"pliant warmup: deleted {clear_cache()} cached kernel file(s)")
+        _warm_in_child(only, ticks, campaign, say)
+        total = time.perf_counter() - start
+        say(f"pliant warmup: done in {total:.1f} s")
+        return total
     say(f"pliant warmup: {len(runs)} item(s), {ticks} control ticks each; numba cache: {cache_location()}")
     width, digits = max(len(label) for label, _, _ in runs), len(str(len(runs)))
     for i, (label, spec, overrides) in enumerate(runs, 1):
@@ -111,3 +147,21 @@ def warmup(
     total = time.perf_counter() - start
     say(f"pliant warmup: done in {total:.1f} s")
     return total
+
+
+def _warm_in_child(only: Sequence[str], ticks: int, campaign: bool, say: Callable[[str], None]) -> None:
+    """``pliant warmup`` with the same items in a new interpreter, its lines passed on to ``say``."""
+    from pliant.errors import ConfigError
+
+    cmd = [sys.executable, "-m", "pliant", "warmup", "--ticks", str(ticks)]
+    cmd += ["--only", *only] if only else []
+    cmd += ["--campaign"] if campaign else []
+    child = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    assert child.stdout is not None
+    lines = []
+    for line in child.stdout:
+        lines.append(line.rstrip("\n"))
+        if not line.startswith("pliant warmup: done"):  # the parent says when it is done
+            say(lines[-1])
+    if child.wait() != 0:
+        raise ConfigError(f"pliant warmup (after --rebuild) failed: {lines[-1] if lines else child.returncode}")

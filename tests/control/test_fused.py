@@ -243,31 +243,47 @@ def test_outputs_keep_their_values_and_reused_ones_move_on(robot):
     assert not np.array_equal(first.tau_cmd, tau)  # the view itself moved on: the documented contract
 
 
-def test_reused_outputs_are_one_record_that_holds_each_ticks_values(robot):
+@pytest.mark.parametrize("moving_goal", [False, True], ids=["fixed-goal", "moving-goal"])
+def test_reused_outputs_are_one_record_that_holds_each_ticks_values(robot, moving_goal):
     """``reuse_outputs`` hands out the same ControlOutput (and reference, avoidance signal) every fused tick, written
-    in place: each tick it reads exactly what a controller that builds new records hands out."""
-    reuse, _ = _pair(robot, Q_START, avoidance=AvoidanceParams(), reuse_outputs=True)
-    fresh, _ = _pair(robot, Q_START, avoidance=AvoidanceParams())
+    in place: each tick it reads exactly what a controller that builds new records hands out, through rejected
+    observations, lost packets (holds: records of their own) and a moving goal."""
+    demo = _demo(robot, Q_START, (0.0, 0.05, 0.0))
+    g0 = demo.position[-1]
+
+    def goal(t: float) -> tuple[np.ndarray, np.ndarray]:
+        return g0 + np.array([0.0, 0.05 * t, 0.0]), np.array([0.0, 0.05, 0.0])
+
+    kwargs = {"dmps": lambda: VirtualDMP.learn(demo), "goals": [goal] if moving_goal else None}
+    reuse, _ = _pair(robot, Q_START, avoidance=AvoidanceParams(), reuse_outputs=True, **kwargs)
+    fresh, _ = _pair(robot, Q_START, avoidance=AvoidanceParams(), **kwargs)
     rng = np.random.default_rng(11)
     p = robot.update(Q_START, np.zeros(7)).p
-    outputs = set()
+    far = Obstacles.workbench().with_spheres(np.array([[5e3, 0.0, 0.0]]), np.array([0.05]))  # rejected: > bound
+    fused_records = set()
     for k in range(1, 201):
         q, dq = Q_START + rng.normal(0, 0.02, 7), rng.normal(0, 0.2, 7)
-        seen = _observation(rng, p, k * 1e-3) if k % 7 == 1 else None
-        a, b = reuse.step(RobotState(k * 1e-3, q, dq), seen), fresh.step(RobotState(k * 1e-3, q, dq), seen)
-        outputs.add(id(a))
+        seen = far if k % 25 == 0 else (_observation(rng, p, k * 1e-3) if k % 7 == 1 else None)
+        state = None if k % 60 == 0 else RobotState(k * 1e-3, q, dq)  # a lost packet: the hold
+        ticks = reuse._fused.ticks if reuse._fused is not None else 0
+        a, b = reuse.step(state, seen), fresh.step(state, seen)
+        if reuse._fused is not None and reuse._fused.ticks > ticks:
+            fused_records.add(id(a))
         for name in ("t", "flags", "dmp_index", "nullspace_column", "obstacles_rejected"):
             assert getattr(a, name) == getattr(b, name), (k, name)
         for name in ("tau_cmd", "tau_gravity", "tau_task", "tau_null", "e_p", "e_o", "p", "Q", "goal"):
             np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=f"tick {k}: {name}")
         assert (a.reference.time_scale, a.reference.x) == (b.reference.time_scale, b.reference.x)
-        np.testing.assert_array_equal(a.reference.y, b.reference.y)
+        for name in ("y", "dy", "ddy", "Q_d", "w_d", "dw_d"):
+            np.testing.assert_array_equal(getattr(a.reference, name), getattr(b.reference, name), err_msg=name)
         assert (a.avoidance is None) == (b.avoidance is None)
         if a.avoidance is not None and b.avoidance is not None:
             for name in ("m", "d_min", "closest", "dropped", "denominator_min", "contact", "saturated", "dm_dt"):
                 assert getattr(a.avoidance, name) == getattr(b.avoidance, name), (k, name)
-            np.testing.assert_array_equal(a.avoidance.dq_obs, b.avoidance.dq_obs)
-    assert len(outputs) == 1 and reuse._fused is not None and reuse._fused.ticks == 200
+            for name in ("dm_dq", "dq_obs", "v_obs", "capsule_min_distance"):
+                np.testing.assert_array_equal(getattr(a.avoidance, name), getattr(b.avoidance, name), err_msg=name)
+    assert fresh.obstacles_rejected == 8 and fresh.safety.missed >= 0
+    assert len(fused_records) == 1 and reuse._fused is not None and reuse._fused.ticks > 190
 
 
 def test_a_copied_controller_gets_its_own_arena_and_goes_on_as_the_original(robot):

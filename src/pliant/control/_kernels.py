@@ -159,6 +159,9 @@ def nullspace_torque(J, M, dq, dq_obs, d_n, unit_basis, Z, tau):
 
     Z = z^T / z_k* with k* = argmax |z_k| (the paper's [-J_r^T J_m^-T, I] with J_r the best-conditioned
     column, docs/algorithm.md §5.3), or the unit null vector when ``unit_basis``. Returns k* (0-based).
+
+    ``Z`` (n,) receives the basis row and ``tau`` (n,) the torque; both are also its scratch (no allocation), so
+    neither may be one of the inputs or the other.
     """
     n = J.shape[1]
     null_vector(J, Z)  # the unit null vector, scaled in place below (Z and tau double as the buffers: no allocation)

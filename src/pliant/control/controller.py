@@ -93,8 +93,9 @@ class Controller:
             as the staged path); configurations it does not cover run staged (:attr:`fused_off_reason`).
         reuse_outputs: With the fused tick, hand out one :class:`ControlOutput` (with one reference and one
             avoidance signal) whose fields the next :meth:`step` overwrites, its arrays views of one output buffer
-            (no array and no record is built per tick: for loops that copy what they keep at once, a log, a
-            driver); ``False``: every tick's output is a record of its own with arrays of its own.
+            (no record and no output array is built per tick, ``tau_gravity`` is a view of the tick's g: for loops
+            that copy what they keep at once, a log, a driver); ``False``: every tick's output is a record of its
+            own with arrays of its own.
 
     Raises:
         ConfigError: a bad control period, no DMP, or a goal list of the wrong length or with a malformed
