@@ -12,6 +12,7 @@ from pliant.scenarios import registry
 from pliant.scenarios.build import build
 from pliant.scenarios.runner import scenario_world
 from pliant.sim import tissue as tissue_module
+from pliant.sim import truth_record
 from pliant.sim.cell import SphereBody, build_cell
 from pliant.sim.log import RunLog
 from pliant.sim.loop import store
@@ -39,8 +40,35 @@ def test_recorder_writes_what_measure_returns_through_a_push():
         recorder.record(k, sample.truth)
         touched += bool(plant.tissue is not None and plant.tissue.forces.any())
     assert touched > 100  # the hand pressed the arm
+    recorder.flush()
     for name in gt.channels:
         assert np.array_equal(ref.channels[name], new.channels[name], equal_nan=True), name
+
+
+def test_recorder_blocks_reach_the_log_as_store_writes_them(monkeypatch):
+    """S1 with a block of 7 rows: ticks across many blocks, every third tick left out (its rows stay NaN)."""
+    monkeypatch.setattr(truth_record, "CHUNK", 7)
+    setup = build(registry.load("s1_three_spheres", ["duration=0.05"]))
+    scene, ctrl, plant, gt = setup.scene, setup.controller, setup.plant, setup.ground_truth
+    scene.reset()
+    ctrl.reset(plant.read())
+    world = scenario_world(setup)
+    n = 50
+    ref, new = RunLog.allocate(n + 4, gt.channels), RunLog.allocate(n + 4, gt.channels)
+    recorder = TruthRecorder(gt, plant, new.channels)
+    assert recorder.fused and recorder._rows.shape[0] == 7
+    for k in range(n):
+        state = plant.read()
+        sample = world(state.t)
+        gt.place(plant, sample.truth.sphere_centers, sample.boxes, sample.truth)
+        plant.send(ctrl.step(state, sample.seen).tau_cmd)
+        if k % 3:
+            store(ref, k, gt.measure(plant, sample.truth))
+            recorder.record(k, sample.truth)
+    recorder.flush()
+    for name in gt.channels:
+        assert np.array_equal(ref.channels[name], new.channels[name], equal_nan=True), name
+    assert np.isnan(new.channels["true_clearance"][::3]).all()
 
 
 def test_recorder_falls_back_for_obstacle_solids():

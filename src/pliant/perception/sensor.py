@@ -33,6 +33,7 @@ from numpy.typing import ArrayLike
 from pliant._types import BoolArray, FloatArray, IntArray
 from pliant.errors import ConfigError
 from pliant.geometry.obstacles import Obstacles
+from pliant.geometry.obstacles import _make as _make_obstacles
 from pliant.perception.sensor_model import OutlierEvent, PerceptionModel
 
 __all__ = ["OutlierEvent", "Perception", "PerceptionModel"]
@@ -202,6 +203,7 @@ class Perception:
         self._det_c = _mask(self._det_c_in, truth.n_capsules, "detected_capsules")
         self._det_b = _mask(self._det_b_in, truth.n_boxes, "detected_boxes")
         self._all_detected = bool(self._det_s.all() and self._det_c.all() and self._det_b.all())
+        self._layout = (truth.n_spheres, truth.n_capsules, truth.n_boxes)  # the rows each later call must have
         s, c, b = self._det_s, self._det_c, self._det_b
         # Track ids = truth slots of the detected rows: stable when undetected rows are left out.
         self._ids: tuple[IntArray, IntArray, IntArray] = (
@@ -365,11 +367,7 @@ class Perception:
         self._last_t = t
         if not self._started:
             self._start(truth)
-        elif (
-            truth.n_spheres != self._det_s.shape[0]
-            or truth.n_capsules != self._det_c.shape[0]
-            or truth.n_boxes != self._det_b.shape[0]
-        ):
+        elif (truth.sphere_centers.shape[0], truth.capsule_A.shape[0], truth.box_centers.shape[0]) != self._layout:
             raise ConfigError(
                 f"truth: expected a fixed slot layout of {self._det_s.shape[0]} spheres, "
                 f"{self._det_c.shape[0]} capsules and {self._det_b.shape[0]} boxes, got {truth.n_spheres}, "
@@ -384,8 +382,9 @@ class Perception:
             self._last_k = k
             if self._direct:  # what _take, the queue and _due_fifo do for it: the frame of now, delivered now
                 self.frames_taken += 1
-                self._held = self._deliver(self._frame(t, truth, None), truth)
-                return self._held
+                held = self._now(t, truth) if self._all_detected else self._deliver(self._frame(t, truth, None), truth)
+                self._held = held
+                return held
             frame = self._take(t, truth)
             if frame is None and self._held is None and not self._queue and not self._heap:
                 frame = self._frame(t, truth, None)  # the first frame is never lost: start from the truth
@@ -404,6 +403,26 @@ class Perception:
             self._held = self._deliver(due, truth)
         assert self._held is not None
         return self._held
+
+    def _now(self, t: float, truth: Obstacles) -> Obstacles:
+        """``_deliver(_frame(t, truth, None), truth)`` when every row is detected: the truth's own arrays (zero
+        velocities unless the model reports them), taken at ``t``, without the frame in between."""
+        if self.model.velocities:
+            vel, va, vb, vx = (
+                truth.sphere_velocities,
+                truth.capsule_velocities_A,
+                truth.capsule_velocities_B,
+                truth.box_velocities,
+            )
+        else:
+            vel, va, vx = self._zero_v
+            vb = va
+        ids = self._ids
+        return _make_obstacles(
+            truth.sphere_centers, truth.sphere_radii, vel, truth.plane_points, truth.plane_normals,
+            truth.plane_influence, truth.capsule_A, truth.capsule_B, truth.capsule_radii, t, truth.box_centers,
+            truth.box_rotations, truth.box_half_extents, va, vb, vx, ids[0], ids[1], ids[2],
+        )  # fmt: skip
 
     def _deliver(self, due: _Frame, truth: Obstacles) -> Obstacles:
         """The obstacles of the delivered frame ``due``, with this tick's planes from ``truth`` (known, not sensed)."""

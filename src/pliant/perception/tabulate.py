@@ -19,6 +19,7 @@ import numpy as np
 
 from pliant._types import FloatArray
 from pliant.geometry.obstacles import Obstacles
+from pliant.geometry.obstacles import _make as _make_obstacles
 from pliant.perception import _kernels as K
 from pliant.perception.motion import Conveyor, Motion, Park, Sinusoid, Static, Waypoints
 
@@ -87,7 +88,10 @@ class TruthTable:
             timestamp=0.0,
         )
         # Per tick, the moving fields are rows of the tables; the others are the scene's arrays, as in truth().
+        # A table without columns (no capsules, no boxes) gives every tick its first row: an empty array has
+        # nothing a later tick could change, and a row view less to make per tick.
         self._rows = tuple(rows[r] for r in _MOVING)
+        self._empty = tuple(r[0] if r.shape[1] == 0 else None for r in self._rows)
         t = template
         assert t.plane_influence is not None  # the scene's plane has its influence filled in
         self._fixed = (
@@ -101,11 +105,15 @@ class TruthTable:
     def obstacles(self, k: int) -> Obstacles:
         """Tick ``k``'s truth, as :meth:`ObstacleScene.truth` at ``times[k]`` returns it (arrays: row views)."""
         c, v, a, b, va, vb, bc, bv = self._rows
+        c0, v0, a0, b0, va0, vb0, bc0, bv0 = self._empty
         r, pp, pn, pi, cr, rot, half = self._fixed
-        # positional, in Obstacles.trusted's order (a call with 16 keywords costs about a microsecond more)
-        return Obstacles.trusted(
-            c[k], r, v[k], pp, pn, pi, a[k], b[k], cr, self.time_list[k], bc[k], rot, half, va[k], vb[k], bv[k]
-        )
+        # all 19 fields, positionally: what Obstacles.trusted makes of these, without its call and defaults
+        return _make_obstacles(
+            c[k] if c0 is None else c0, r, v[k] if v0 is None else v0, pp, pn, pi, a[k] if a0 is None else a0,
+            b[k] if b0 is None else b0, cr, self.time_list[k], bc[k] if bc0 is None else bc0, rot, half,
+            va[k] if va0 is None else va0, vb[k] if vb0 is None else vb0, bv[k] if bv0 is None else bv0,
+            None, None, None,
+        )  # fmt: skip
 
 
 #: The tables of the moving fields, in ``obstacles``' order: sphere centres and velocities, capsule endpoints A

@@ -21,6 +21,9 @@ from pliant.sim.loop import WorldSample
 #: Ticks tabulated at a time after the first block (which covers the whole run).
 BLOCK = 1000
 
+#: ``WorldSample`` from its four fields as one tuple (NamedTuple's own ``__new__`` is a Python call more).
+_new_sample = tuple.__new__
+
 
 class ScenarioWorld:
     """``t -> WorldSample``: true obstacles, what perception delivers, chassis, push (call once per tick, in time
@@ -52,23 +55,22 @@ class ScenarioWorld:
             self._new_table(plant.time)  # the whole run, before its first tick
 
     def __call__(self, t: float) -> WorldSample:
-        truth, boxes = self._truth(t)
-        seen = self._scene.perceived(t, truth)
-        return WorldSample(seen, truth, boxes, _push(self._pushes, t))
+        # A table row when t is the tabulated time of this tick, else _miss; the perception is stepped without
+        # ObstacleScene.perceived's call (once per tick, each Python call or attribute chain costs ~0.1 us).
+        tab, k = self._table, self._k
+        if tab is not None and k < tab.n and tab.time_list[k] == t:
+            self._k = k + 1
+            truth, boxes = tab.obstacles(k), (self._boxes[k] if self._boxes is not None else None)
+        else:
+            truth, boxes = self._miss(t)
+        push = _push(self._pushes, t) if self._pushes else None
+        return _new_sample(WorldSample, (self._scene.perception.step(t, truth), truth, boxes, push))
 
     def _advance(self, t: float) -> float:
         """The plant's time one control period after ``t`` (its physics steps' sums)."""
         for _ in range(self._substeps):
             t += self._step
         return t
-
-    def _truth(self, t: float) -> tuple[Obstacles, FloatArray | None]:
-        """The truth and chassis at ``t``: a table row when ``t`` is the tabulated time of this tick."""
-        tab, k = self._table, self._k
-        if tab is not None and k < tab.n and tab.time_list[k] == t:
-            self._k = k + 1
-            return tab.obstacles(k), self._boxes[k] if self._boxes is not None else None
-        return self._miss(t)
 
     def _miss(self, t: float) -> tuple[Obstacles, FloatArray | None]:
         """A time off the table: the next tick of a loop (tabulate a block from it) or another time (evaluate)."""

@@ -40,7 +40,7 @@ def _min_into(x, m):  # pragma: no cover - jitted
 
 @njit(cache=True)
 def record_truth(
-    i,
+    j,
     centers,
     radii,
     has_plane,
@@ -52,28 +52,14 @@ def record_truth(
     qpos,
     mocap_pos,
     mocap_quat,
-    cap,
-    half,
-    radius,
-    phys_slot,
-    phys_body,
-    elbow_body,
-    A,
-    B,
+    ids,
+    capsules,
+    ends,
     dist,
-    out_true,
-    out_obst,
-    out_table,
-    out_centers,
-    out_radii,
-    out_elbow,
-    out_force,
-    out_table_force,
-    out_qpos,
-    out_mpos,
-    out_mquat,
+    rows,
+    cols,
 ):  # pragma: no cover - jitted
-    """Tick ``i`` of the ground truth's sphere-only measurement, written into the log's rows ``[i]``.
+    """One tick of the ground truth's sphere-only measurement, written into row ``j`` of ``rows``.
 
     The arithmetic of :meth:`pliant.sim.ground_truth.GroundTruth.measure` for spheres (and the workbench), in
     one call instead of a dozen numpy operations: the capsule endpoints from MuJoCo's geom frames, the sphere
@@ -81,48 +67,73 @@ def record_truth(
     :func:`pliant.geometry.distances.capsule_sphere_distance_unchecked` (``capsule_sphere_witness`` with no
     previous normal), their minima per capsule and per obstacle, the table clearance (``has_plane``), the elbow,
     the contact forces ``forces`` (P,) and ``floor`` computed by the caller, and the scene's pose. The tick's
-    values come first, the arrays that stay the same for a run after them (the caller passes those as one tuple).
+    values come first, the arrays that stay the same for a run after them (the caller passes those as one tuple);
+    each numba argument costs about 0.1 us a call, so the run's constants come packed in few arrays.
+
+    Args:
+        ids: int64 (C + 2P + 1,): the capsule geoms (C), the physical bodies' truth slots (P) and MuJoCo bodies
+            (P), the elbow body.
+        capsules: (2, C): the capsules' half lengths and radii [m].
+        ends: (2, C, 3) and dist (C, N): work arrays (capsule endpoints A, B [m]; distances [m]).
+        rows: (R, W): a row per tick; the channels true_clearance (C), obstacle_clearance (N), table_clearance,
+            obstacle_centers (N, 3), obstacle_radii (N), elbow (3), contact_force (P), table_contact_force,
+            sim_qpos, mocap_pos, mocap_quat flattened in that order, channel ``c`` from column ``cols[c]`` on.
     """
-    geom_capsule_endpoints(geom_xpos, geom_xmat, cap, half, A, B)
-    n_c, n_s = cap.shape[0], centers.shape[0]
+    n_c, n_s = capsules.shape[1], centers.shape[0]
+    n_p = (ids.shape[0] - n_c - 1) // 2
+    cap, radius = ids[:n_c], capsules[1]
+    A, B = ends[0], ends[1]
+    geom_capsule_endpoints(geom_xpos, geom_xmat, cap, capsules[0], A, B)
+    row = rows[j]
+    o_true, o_obst, o_table, o_centers, o_radii, o_elbow = cols[0], cols[1], cols[2], cols[3], cols[4], cols[5]
     if n_s and n_c:
-        for j in range(n_s):
+        for s in range(n_s):
             for r in range(3):
-                out_centers[i, j, r] = centers[j, r]
-            out_radii[i, j] = radii[j]
-        for p in range(phys_slot.shape[0]):
+                row[o_centers + 3 * s + r] = centers[s, r]
+            row[o_radii + s] = radii[s]
+        for p in range(n_p):
+            slot, body = ids[n_c + p], ids[n_c + n_p + p]
             for r in range(3):
-                out_centers[i, phys_slot[p], r] = xpos[phys_body[p], r]
-        c = out_centers[i]
+                row[o_centers + 3 * slot + r] = xpos[body, r]
         for a in range(n_c):
-            for j in range(n_s):
+            for s in range(n_s):
+                c = o_centers + 3 * s
                 _, delta, _, _, _ = capsule_sphere_witness(
-                    A[a, 0], A[a, 1], A[a, 2], B[a, 0], B[a, 1], B[a, 2], c[j, 0], c[j, 1], c[j, 2], 0.0, 0.0, 0.0
+                    A[a, 0], A[a, 1], A[a, 2], B[a, 0], B[a, 1], B[a, 2], row[c], row[c + 1], row[c + 2], 0.0, 0.0, 0.0
                 )
-                dist[a, j] = delta - radius[a] - radii[j]
+                dist[a, s] = delta - radius[a] - radii[s]
         for a in range(n_c):
             m = dist[a, 0]
-            for j in range(1, n_s):
-                m = _min_into(dist[a, j], m)
-            out_true[i, a] = m
-        for j in range(n_s):
-            m = dist[0, j]
+            for s in range(1, n_s):
+                m = _min_into(dist[a, s], m)
+            row[o_true + a] = m
+        for s in range(n_s):
+            m = dist[0, s]
             for a in range(1, n_c):
-                m = _min_into(dist[a, j], m)
-            out_obst[i, j] = m
+                m = _min_into(dist[a, s], m)
+            row[o_obst + s] = m
     if has_plane and n_c:
         m = _min_into(B[0, 2], A[0, 2]) - radius[0]  # np.minimum(A, B): a NaN wins
         for a in range(1, n_c):
             m = _min_into(_min_into(B[a, 2], A[a, 2]) - radius[a], m)
-        out_table[i] = m
+        row[o_table] = m
+    elbow = ids[ids.shape[0] - 1]
     for r in range(3):
-        out_elbow[i, r] = xpos[elbow_body, r]
+        row[o_elbow + r] = xpos[elbow, r]
     for p in range(forces.shape[0]):
-        out_force[i, p] = forces[p]
-    out_table_force[i] = floor
-    out_qpos[i] = qpos
-    out_mpos[i] = mocap_pos
-    out_mquat[i] = mocap_quat
+        row[cols[6] + p] = forces[p]
+    row[cols[7]] = floor
+    o = cols[8]
+    for r in range(qpos.shape[0]):
+        row[o + r] = qpos[r]
+    o = cols[9]
+    for b in range(mocap_pos.shape[0]):
+        for r in range(3):
+            row[o + 3 * b + r] = mocap_pos[b, r]
+    o = cols[10]
+    for b in range(mocap_quat.shape[0]):
+        for r in range(4):
+            row[o + 4 * b + r] = mocap_quat[b, r]
 
 
 @njit(cache=True)

@@ -6,9 +6,10 @@ Data flows one way, as values. Each control period at time t:
    the positions of the scene's boxes and the force that pushes the flange;
 2. the sim layer applies it: :meth:`GroundTruth.place` moves the obstacle bodies, the plant holds the push;
 3. the controller computes the torque from the state read now, the plant steps ``control_dt``;
-4. :func:`record_tick` writes the tick into the log, and the ground truth's measurement of the new physics
-   state (:meth:`GroundTruth.measure`'s values) is written beside it (:class:`~pliant.sim.truth_record.TruthRecorder`:
-   one compiled call into the log's rows).
+4. the tick is written into the log (:class:`~pliant.sim.tick_record.TickRecorder`: what :func:`record_tick`
+   writes, in fewer row writes), and the ground truth's measurement of the new physics state
+   (:meth:`GroundTruth.measure`'s values) beside it (:class:`~pliant.sim.truth_record.TruthRecorder`: one
+   compiled call per tick).
 
 Nothing writes into the plant's MuJoCo data but the sim layer, and nothing reaches back into the loop.
 """
@@ -30,6 +31,7 @@ from pliant.geometry.obstacles import Obstacles
 from pliant.sim.ground_truth import GroundTruth
 from pliant.sim.log import RunLog
 from pliant.sim.plant import MuJoCoPlant
+from pliant.sim.tick_record import TickRecorder
 from pliant.sim.truth_record import TruthRecorder
 
 _NO_PUSH = np.zeros(3)
@@ -124,28 +126,39 @@ def _loop(
     deadline: float | None,
     desc: str,
 ) -> None:
-    """The ticks of :func:`run_closed_loop`."""
+    """The ticks of :func:`run_closed_loop` (the methods called per tick bound once: no attribute chains)."""
     recorder = TruthRecorder(ground_truth, plant, log.channels) if ground_truth is not None else None
-    for k in range(n_ticks):
-        state = plant.read()
-        sample = world(state.t) if world is not None else empty
-        truth = sample.truth if ground_truth is not None else None
-        if truth is not None and ground_truth is not None:
-            ground_truth.place(plant, truth.sphere_centers, sample.boxes, truth)
-        push = sample.push if sample.push is not None else _NO_PUSH
-        plant.push_flange(push)
-        out = controller.step(state, sample.seen)
-        plant.send(out.tau_cmd)
-        record_tick(log, k, out, state, push)
-        if truth is not None and recorder is not None:
-            recorder.record(k, truth)  # GroundTruth.measure's values, straight into the log's rows
-        if (k + 1) % 500 == 0:
-            bar.update(500)
-            if deadline is not None and time.perf_counter() > deadline:
-                bar.close()
-                raise RunTimeout(f"{desc}: expected to end within its wall-clock limit, stopped at t = {state.t:.2f} s")
-        if stop_when_done and controller.done:
-            break
+    ticks = TickRecorder(log)
+    read, push_flange, send, step, record = plant.read, plant.push_flange, plant.send, controller.step, ticks.record
+    try:
+        for k in range(n_ticks):
+            state = read()
+            seen, truth, boxes, push = world(state.t) if world is not None else empty
+            if truth is not None and ground_truth is not None:
+                ground_truth.place(plant, truth.sphere_centers, boxes, truth)
+            else:
+                truth = None  # no ground truth: nothing placed or measured
+            if push is None:
+                push = _NO_PUSH
+            push_flange(push)
+            out = step(state, seen)
+            send(out.tau_cmd)
+            record(k, out, state, push)
+            if truth is not None and recorder is not None:
+                recorder.record(k, truth)  # GroundTruth.measure's values, into the recorder's rows of the log
+            if (k + 1) % 500 == 0:
+                bar.update(500)
+                if deadline is not None and time.perf_counter() > deadline:
+                    bar.close()
+                    raise RunTimeout(
+                        f"{desc}: expected to end within its wall-clock limit, stopped at t = {state.t:.2f} s"
+                    )
+            if stop_when_done and controller.done:
+                break
+    finally:  # the rows still held: sources unchanged since they were last written, the truth recorder's block
+        ticks.flush()
+        if recorder is not None:
+            recorder.flush()
 
 
 def record_tick(log: RunLog, i: int, out: ControlOutput, state: RobotState, push: FloatArray) -> None:
@@ -158,7 +171,7 @@ def record_tick(log: RunLog, i: int, out: ControlOutput, state: RobotState, push
         state: The measured state the controller was given (``q``, ``dq`` are logged from it).
         push: The force that pushed the flange during the period [N].
     """
-    c = log.channels
+    c = log.channels  # by name: a single tick (a run's loop writes its ticks through TickRecorder, the same rows)
     ref = out.reference
     c["t"][i] = out.t
     c["q"][i] = state.q

@@ -6,6 +6,7 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike
 
+from pliant._records import slot_constructor
 from pliant._types import FloatArray
 from pliant.control.state import RobotState
 from pliant.errors import ConfigError
@@ -79,8 +80,8 @@ class MuJoCoPlant:
         d = self.data
         if self._views is not None:  # the robot's joints first: copies of the views made once
             q, dq = self._views
-            return RobotState(float(d.time), q.copy(), dq.copy())
-        return RobotState(float(d.time), d.qpos[self._q_index].copy(), d.qvel[self._v_index].copy())
+            return _make_state(float(d.time), q.copy(), dq.copy(), None)
+        return _make_state(float(d.time), d.qpos[self._q_index].copy(), d.qvel[self._v_index].copy(), None)
 
     def send(self, tau: FloatArray) -> None:
         """Apply ``tau`` [Nm] for one control period (zero-order hold) and step the physics."""
@@ -157,3 +158,7 @@ class MuJoCoPlant:
             if count:
                 out[mujoco.mjtWarning(i).name] = count
         return out
+
+
+#: ``RobotState(t, q, dq, tau_ext)`` through its slots (one per tick: ~0.4 us less than the dataclass __init__).
+_make_state = slot_constructor(RobotState)
