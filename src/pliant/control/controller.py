@@ -1,5 +1,8 @@
 """The whole control scheme of the paper's Fig. 1, one tick at a time (hardware-agnostic, no MuJoCo).
 
+The task's movements and goals are :mod:`pliant.control.task`, the obstacle intake :mod:`pliant.control.intake`
+(the controller's two base classes); the torque side of the tick is here.
+
 Each stage returns what it computed as a value (the safety layer's verdicts and shaped torque, the impedance's and
 the nullspace's records); the controller combines them top to bottom and keeps only its own state (the task
 index, the last accepted obstacle observation, the gravity torque for a hold). docs/algorithm.md §1.5.
@@ -7,8 +10,7 @@ index, the last accepted obstacle observation, the gravity torque for a hold). d
 
 from __future__ import annotations
 
-import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import replace
 
 import numpy as np
@@ -23,13 +25,14 @@ from pliant.body.flags import SafetyFlag
 from pliant.control._kernels import all_finite2, joint_limit_torque, joint_velocity_barrier
 from pliant.control.fused import FusedTick, Unfused, unsupported
 from pliant.control.impedance import ImpedanceLaw
+from pliant.control.intake import ObstacleIntake
 from pliant.control.nullspace import NullspaceDamping
 from pliant.control.output import ControlOutput
 from pliant.control.params import ControllerParams, SafetyParams
 from pliant.control.safety import ObstacleView, SafetyLayer, StateVerdict
 from pliant.control.split import ObstacleSplit
 from pliant.control.state import RobotState
-from pliant.dmp.held import explained_torque, own_error, time_scaling_error
+from pliant.control.task import MovingGoal, TaskSequence
 from pliant.dmp.reference import Reference
 from pliant.dmp.virtual import VirtualDMP
 from pliant.errors import ConfigError, PliantError
@@ -37,9 +40,6 @@ from pliant.estimation.estimator import ObstacleEstimator
 from pliant.estimation.params import EstimatorParams
 from pliant.geometry.obstacles import Obstacles
 from pliant.robot.model import RobotModel
-
-#: A moving goal: time [s] -> (goal position [m], goal velocity [m/s]).
-MovingGoal = Callable[[float], tuple[FloatArray, FloatArray]]
 
 _NO_OBSTACLES = Obstacles()
 _DROPPED = int(SafetyFlag.OBSTACLES_DROPPED)
@@ -53,19 +53,7 @@ def _frozen(a: FloatArray) -> FloatArray:
     return a
 
 
-def _vec3(v: object) -> FloatArray | None:
-    """``v`` as a finite real float64 3-vector, or ``None`` for anything else (never raises)."""
-    try:
-        a = np.asarray(v)
-        if a.shape != (3,) or a.dtype.kind not in "fiu":
-            return None
-        a = a.astype(np.float64, copy=False)
-        return a if math.isfinite(float(a[0]) + float(a[1]) + float(a[2])) else None
-    except Exception:  # a user callable's return value: whatever np.asarray or float() raises
-        return None
-
-
-class Controller:
+class Controller(ObstacleIntake, TaskSequence):
     """Virtual DMP -> Cartesian impedance + nullspace avoidance -> safety layer (paper Fig. 1).
 
     One tick (docs/algorithm.md §1.5): the safety layer checks the state; the model is updated once;
@@ -217,11 +205,6 @@ class Controller:
             self._fused.reuse_outputs = self._reuse_outputs
 
     @property
-    def dmp(self) -> VirtualDMP:
-        """The active DMP."""
-        return self.dmps[self.index]
-
-    @property
     def done(self) -> bool:
         """True once the last DMP of the task has finished."""
         return self.index == len(self.dmps) - 1 and self.dmp.done
@@ -252,20 +235,6 @@ class Controller:
         self.last_rejection = ""
         self._t_dmp = float(state.t)
         self._started = True
-
-    def movement_goal(self, index: int, t: float) -> tuple[FloatArray | None, FloatArray | None]:
-        """(goal position, goal velocity) of movement ``index`` at time ``t``; (None, None) = demonstrated.
-
-        Raises:
-            Exception: whatever a moving-goal callable raises.
-        """
-        goal = self.goals[index]
-        if goal is None:
-            return None, None
-        if callable(goal):
-            g, dg = goal(t)
-            return np.asarray(g, dtype=float), np.asarray(dg, dtype=float)
-        return goal, None
 
     def step(self, state: RobotState | None, obstacles: Obstacles | None = None) -> ControlOutput:
         """One control tick (paper Fig. 1; docs/algorithm.md §1.5).
@@ -308,27 +277,6 @@ class Controller:
             except Unfused:  # arrays the fused call could not take (nothing changed yet): this tick staged
                 pass
         return self._staged(verdict, flags, view, arrived)
-
-    def _obstacle_stage(self, obstacles: Obstacles | None, t: float) -> tuple[int, ObstacleView, bool]:
-        """This tick's obstacle observation checked, aged or estimated: (flags, the view, it arrived now)."""
-        flags = 0
-        arrived = False
-        if obstacles is self._last_obstacles:  # the observation in force again (already accepted): it arrived now
-            self._obstacles_received = t
-            if self.estimator is not None and obstacles.timestamp is None:  # measured "now" again
-                flags |= self._estimate(obstacles, t, False)
-        elif obstacles is not None:
-            arrived, bits = self._observe(obstacles, t)
-            flags |= bits
-            if arrived and self.estimator is not None:
-                flags |= self._estimate(self._last_obstacles, t, True)
-        if self.estimator is not None:
-            if self.estimator.frame_bad_rows:  # rows the estimator skipped (the kernel's own drops: step 5)
-                flags |= _DROPPED
-            view = self.safety.predict_estimated(self.estimator, t)  # prediction + inflation: one kernel call
-        else:
-            view = self.safety.filter_obstacles(self._last_obstacles, t, self._obstacles_received)
-        return flags, view, arrived
 
     def _staged(self, verdict: StateVerdict, flags: int, view: ObstacleView, arrived: bool) -> ControlOutput:
         """The tick after the obstacle stage, each stage its own call (the readable reference of the fused path)."""
@@ -413,143 +361,6 @@ class Controller:
         )  # fmt: skip
 
     # -- stages of the tick ----------------------------------------------------------------------
-    def _observe(self, obstacles: object, t: float) -> tuple[bool, int]:
-        """Take this tick's new observation if the safety layer accepts it: (arrived, flags)."""
-        reason = self.safety.check_obstacles(obstacles)
-        if reason:
-            return False, self._reject(t, reason, False)
-        assert isinstance(obstacles, Obstacles)  # check_obstacles accepts nothing else
-        self._previous = (self._last_obstacles, self._obstacles_received)
-        self._last_obstacles, self._obstacles_received = obstacles, t
-        return True, 0
-
-    def _estimate(self, obstacles: Obstacles, t: float, arrived: bool) -> int:
-        """Feed an accepted observation to the estimator; arrays it cannot read reject the observation (flags)."""
-        assert self.estimator is not None
-        try:
-            self.estimator.update(obstacles, received=t)
-        except Exception as exc:  # arrays check_obstacles could not judge (an unvalidated Obstacles.trusted)
-            return self._reject(t, f"the estimator rejected the arrays: {type(exc).__name__}", arrived)
-        return 0
-
-    def _reject(self, t: float, reason: str, arrived: bool) -> int:
-        """Count a rejected observation; forget it if it arrived this tick (the previous one stays in force)."""
-        self.obstacles_rejected += 1
-        self.last_rejection = f"t={t}: {reason}"
-        if arrived:
-            self._last_obstacles, self._obstacles_received = self._previous
-        return _DROPPED
-
-    def _goal_now(self, t: float) -> tuple[FloatArray, FloatArray | None, FloatArray | None, str]:
-        """(goal for the output, goal_p and dgoal_p for the DMP, why it failed) of the active moving goal at ``t``
-        (the caller latches the failure)."""
-        source = self.goals[self.index]
-        assert callable(source)
-        g_raw: object = None
-        dg_raw: object = None
-        try:
-            g_raw, dg_raw = source(t)
-            error = ""
-        except Exception as exc:  # a user callable: whatever it raises must not escape the tick
-            error = f"{type(exc).__name__}: {exc}"
-        g, dg = _vec3(g_raw), _vec3(dg_raw)
-        bound = self.safety.params.obstacle_bound  # a goal [m] or goal speed [m/s] beyond it is a corrupt value
-        if g is not None and dg is not None and max(float(np.abs(g).max()), float(np.abs(dg).max())) > bound:
-            error = f"beyond the physical bound of {bound:g} m (or m/s)"
-            g = None
-        if g is None or dg is None:
-            return self.dmp.goal_p, None, None, f"non-finite or malformed goal at t={t}: {error or (g_raw, dg_raw)}"
-        return g, g, dg, ""
-
-    def _advance(
-        self,
-        t: float,
-        p: FloatArray,
-        e_p: FloatArray,
-        de_p: FloatArray,
-        v_obs: FloatArray,
-        goal: FloatArray,
-        goal_p: FloatArray | None,
-        dgoal_p: FloatArray | None,
-        e_tau: FloatArray | None = None,
-        dt: float | None = None,
-    ) -> int:
-        """Step the DMP and start the next movement when this one is done; returns flags (a latched fault).
-
-        ``e_tau`` (default ``e_p``) sets the time scaling τ (eq. 4; docs/algorithm.md §3.9); ``dt`` the step
-        (default: the measured time since the last step, :meth:`_dmp_dt`).
-        """
-        try:
-            step = self._dmp_dt(t) if dt is None else dt
-            self.dmp.step(step, e_p, de_p, v_obs, goal_p=goal_p, dgoal_p=dgoal_p, e_tau=e_tau)
-        except PliantError as exc:  # never let bad data escape the control step: hold instead
-            return self.safety.latch(f"DMP step rejected its input at t={t}: {exc}")
-        return self._next_movement(t, p, goal)
-
-    def _stepped(self, t: float, p: FloatArray, goal: FloatArray, code: int, dt: float) -> int:
-        """After the fused call stepped the DMP (its return ``code``): what :meth:`_advance` does after its step."""
-        try:
-            self.dmp._after_external_step(code, dt)
-        except PliantError as exc:  # the kernel rejected the input (the state is unchanged): hold instead
-            return self.safety.latch(f"DMP step rejected its input at t={t}: {exc}")
-        return self._next_movement(t, p, goal)
-
-    def _next_movement(self, t: float, p: FloatArray, goal: FloatArray) -> int:
-        """Start the next movement when this one is done; returns flags (a latched fault)."""
-        try:
-            self._advance_task(t, p, goal)
-        except Exception as exc:  # the next movement's goal callable, or a bad goal for its reset
-            return _GOAL_NONFINITE | self.safety.latch(f"starting movement {self.index + 1} failed at t={t}: {exc!r}")
-        return 0
-
-    def _dmp_dt(self, t: float, commit: bool = True) -> float:
-        """The DMP's integration step [s]: the measured time since its last step (catalogue #23).
-
-        A late or early cycle (jitter) or one after lost packets moves the reference by the time that passed, so the
-        path keeps its timing; the nominal period when the cycle was on time (to 1 ns: nominal runs stay
-        bit-identical), at most ``max_missed_cycles + 1`` periods (more latches a fault first).
-        """
-        last = self._t_dmp
-        if commit:
-            self._t_dmp = t
-        if last is None:
-            return self.dt
-        elapsed = t - last
-        if abs(elapsed - self.dt) <= 1e-9 or not elapsed > 0.0:  # on time; <= 0 never passes the state check
-            return self.dt
-        return min(elapsed, (self.safety.params.max_missed_cycles + 1) * self.dt)
-
-    def _time_scaling_error(self, q: FloatArray, J: FloatArray, M: FloatArray, e_p: FloatArray) -> FloatArray:
-        """``e_p`` less the part the soft joint-limit torque explains (docs/algorithm.md §3.9); ``e_p`` when none.
-
-        The torque counts in full in the outer half of the band and fades to nothing at the limit (near the stop the
-        freeze of eq. 4 is what keeps the impedance from pressing the joint through it).
-
-        Only the joint-limit torque counts: the nullspace torque is dynamically consistent (``J M⁻¹ τ_n = 0``, §5.2),
-        so it holds the flange nowhere. Never raises: a failed solve keeps ``e_p`` (the conservative side).
-        """
-        if not (self.params.discount_own_torques and self._jl_margin > 0.0 and self._tau_jl.any()):
-            return e_p
-        lo, hi = self.robot.position_limits
-        tau_own = explained_torque(self._tau_jl, q, lo, hi, self._jl_margin)
-        try:
-            e_own = own_error(J, M, tau_own, self.params.stiffness[:3])
-        except np.linalg.LinAlgError:
-            return e_p
-        return time_scaling_error(e_p, e_own)
-
-    def _advance_task(self, t: float, p: FloatArray, goal: FloatArray) -> None:
-        """Start the next movement once this one's phase has decayed and the flange is at its goal."""
-        if self.index >= len(self.dmps) - 1:
-            return
-        dmp = self.dmp
-        at_goal = float(np.linalg.norm(p - goal)) < self.params.advance_tolerance
-        if dmp.reference.x < dmp.params.done_phase and at_goal:
-            ref, nxt = dmp.reference, self.index + 1
-            goal_p = self.movement_goal(nxt, t)[0]  # may raise (a user callable): then nothing has changed
-            self.dmps[nxt].reset(np.array(ref.y), np.array(ref.Q_d), goal_p=goal_p)
-            self.index = nxt
-
     def _hold(self, verdict: StateVerdict, ref: Reference, flags: int) -> ControlOutput:
         """No usable state this tick: repeat the last command, or hold (gravity + damping) once faulted.
 
