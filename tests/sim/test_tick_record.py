@@ -162,3 +162,36 @@ def test_a_plan_takes_the_largest_group_of_contiguous_float_views():
     assert SpanRows.plan((a[0:3], b[0:3]), channels[:2]) is None  # no group of two
     assert SpanRows.plan((a[0:3], a[3:6].astype(np.float32)), channels[:2]) is None  # float32: not a float64 view
     assert SpanRows.plan((a[0:3], a[3:5]), channels[:2]) is None  # a width that is not its channel's
+
+
+def test_a_list_source_is_not_frozen_and_a_copy_source_is():
+    assert not frozen([0.0, 0.0, 5.0]) and not frozen((0.0, 0.0, 5.0))
+    a = np.zeros(3)
+    a.flags.writeable = False
+    assert frozen(a) and not frozen(a[:2])  # a view does not own its data
+
+
+def test_a_plan_that_never_matches_is_retried_ever_less_often(monkeypatch):
+    """A staged controller hands out new arrays every tick: a span planned from them never matches again, and the
+    next plans come after 8, 16, 32, ... ticks instead of every 8 (each plan allocates a block)."""
+    from pliant.sim import tick_record
+
+    plans = []
+    real_plan = tick_record.SpanRows.plan
+
+    def counting(*args, **kwargs):
+        plans.append(1)
+        return real_plan(*args, **kwargs)
+
+    monkeypatch.setattr(tick_record.SpanRows, "plan", staticmethod(counting))
+    n = 500
+    log = RunLog.allocate(n, {"capsule_min_distance": (6,)})
+    recorder = TickRecorder(log)
+    goal = _frozen([0.1, 0.2, 0.3])
+    for i in range(n):
+        buf = np.random.default_rng(i).standard_normal(64)  # one new buffer per tick: views of it, never again
+        out, state = _tick(i, goal)
+        out.tau_cmd, out.tau_task = buf[0:7], buf[7:14]
+        recorder.record(i, out, state, np.zeros(3))
+    recorder.flush()
+    assert len(plans) <= 7  # 1 + after 8, 16, 32, 64, 128, 256 ticks (62 at a fixed 8)

@@ -46,7 +46,8 @@ def test_recorder_writes_what_measure_returns_through_a_push():
 
 
 def test_recorder_blocks_reach_the_log_as_store_writes_them(monkeypatch):
-    """S1 with a block of 7 rows: ticks across many blocks, every third tick left out (its rows stay NaN)."""
+    """S1 with a block of 7 rows: ticks across many blocks, every third tick left out (its rows stay NaN), flushes
+    inside a block on the way."""
     monkeypatch.setattr(truth_record, "CHUNK", 7)
     setup = build(registry.load("s1_three_spheres", ["duration=0.05"]))
     scene, ctrl, plant, gt = setup.scene, setup.controller, setup.plant, setup.ground_truth
@@ -65,6 +66,8 @@ def test_recorder_blocks_reach_the_log_as_store_writes_them(monkeypatch):
         if k % 3:
             store(ref, k, gt.measure(plant, sample.truth))
             recorder.record(k, sample.truth)
+        if k in (10, 11, 25):  # a flush inside a block, recording going on (the block keeps its rows)
+            recorder.flush()
     recorder.flush()
     for name in gt.channels:
         assert np.array_equal(ref.channels[name], new.channels[name], equal_nan=True), name

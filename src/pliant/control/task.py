@@ -33,7 +33,7 @@ def _vec3(v: object) -> FloatArray | None:
         a = np.asarray(v)
         if a.shape != (3,) or a.dtype.kind not in "fiu":
             return None
-        a = a.astype(np.float64, copy=False)
+        a = np.array(a, dtype=np.float64)  # a copy: the output keeps it, whatever the callable does to its array
         return a if math.isfinite(float(a[0]) + float(a[1]) + float(a[2])) else None
     except Exception:  # a user callable's return value: whatever np.asarray or float() raises
         return None

@@ -82,7 +82,8 @@ def run_closed_loop(
         controller: The controller, reset at the plant's state.
         plant: The plant.
         duration: Simulated time [s]; ``round(duration / control_dt)`` ticks.
-        world: ``t -> WorldSample``, called once per tick before the controller.
+        world: ``t -> WorldSample``, called once per tick before the controller (a ``WorldSample`` or a tuple of
+            its four fields in its order: the loop unpacks it).
         ground_truth: Places the true obstacles and measures clearances and contacts (its channels are logged).
         progress: Show a progress bar.
         stop_when_done: End when the controller's task is done.

@@ -43,9 +43,10 @@ _ref_vectors = attrgetter(*_REF_VECTORS)
 _sig_vectors = attrgetter(*_SIG_VECTORS)
 
 
-def frozen(a: np.ndarray) -> bool:
-    """Whether ``a`` is read-only and owns its data (as :meth:`MuJoCoPlant.push_flange` tells a held force)."""
-    return a.base is None and not a.flags.writeable
+def frozen(a: object) -> bool:
+    """Whether ``a`` is an ndarray that is read-only and owns its data (as :meth:`MuJoCoPlant.push_flange` tells a
+    held force); a list or tuple (a user's world may return one) is written each tick."""
+    return isinstance(a, np.ndarray) and a.base is None and not a.flags.writeable
 
 
 class _Held:
@@ -90,6 +91,8 @@ class TickRecorder:
         self._goal, self._push = _Held(c["goal"]), _Held(c["push_force"])
         self._span: SpanRows | None = None
         self._misses = REPLAN_AFTER if spans else -(2**62)  # the first tick plans the span
+        # a plan that never matched (a staged controller: new arrays each tick) waits twice as long for the next one
+        self._replan_after, self._hits = REPLAN_AFTER, 1  # (no plan yet: nothing to back off from)
 
     def record(self, i: int, out: ControlOutput, state: RobotState, push: FloatArray) -> None:
         """Write control tick ``i`` (what :func:`pliant.sim.loop.record_tick` writes) and set the length to ``i + 1``.
@@ -111,6 +114,7 @@ class TickRecorder:
         ):  # the plan's own arrays
             span.put(i)
             self._misses = 0
+            self._hits += 1
             for k in span.others:
                 self._vectors[k][i] = vectors[k]
         else:
@@ -118,7 +122,7 @@ class TickRecorder:
             for channel, value in zip(self._vectors, vectors, strict=False):
                 channel[i] = value
             self._misses += 1
-            if self._misses >= REPLAN_AFTER and sig is not None:
+            if self._misses >= self._replan_after and sig is not None:
                 self._replan(vectors)
         t[i] = out.t
         q[i] = state.q
@@ -144,8 +148,10 @@ class TickRecorder:
         """A span for this tick's sources (their values are written already), the old one's rows flushed."""
         if self._span is not None:
             self._span.flush()
+        # a plan (or no span at all) that never matched: wait twice as long before the next
+        self._replan_after = REPLAN_AFTER if self._hits else min(2 * self._replan_after, 1 << 20)
         self._span = SpanRows.plan(vectors, self._vectors)
-        self._misses = 0
+        self._misses = self._hits = 0
 
     def flush(self) -> None:
         """Fill the rows of the held sources and the span's block up to the log's length (after the last tick; more

@@ -94,12 +94,14 @@ class TruthRecorder:
         j = i - self._base
         if not 0 <= j < self._rows.shape[0]:  # past the block (or before it): start a block at row i
             self.flush()
+            self._rows.fill(np.nan)  # a row no tick writes stays NaN, as the log's rows are allocated
             self._base, j = i, 0
         has_plane = truth.plane_points.shape[0] > 0
         record_truth(j, truth.sphere_centers, truth.sphere_radii, has_plane, forces, floor, *self._fixed)
 
     def flush(self) -> None:
-        """Copy the block's rows into the log's channels (call after the last tick; recording may go on)."""
+        """Copy the block's rows into the log's channels (call after the last tick; recording may go on: the block
+        keeps its rows until the next block starts)."""
         if not self.fused:
             return
         rows, c, cols = self._rows, self._channels, self._cols
@@ -107,7 +109,6 @@ class TruthRecorder:
         for k, name in enumerate(_CHANNELS):
             out = c[name][self._base : self._base + n]
             out[...] = rows[:n, cols[k] : cols[k + 1]].reshape(out.shape)
-        rows.fill(np.nan)  # a row no tick writes stays NaN, as the log's rows are allocated
 
     def _contact_forces(self, d: mujoco.MjData, hits: np.ndarray, geoms: np.ndarray) -> tuple[FloatArray, float]:
         """The normal forces of the robot's contacts ``hits`` summed as ``GroundTruth._contact_forces`` sums them."""
