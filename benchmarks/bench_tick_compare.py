@@ -32,6 +32,7 @@ from pliant.sim.cell import build_cell
 
 
 def _tick(ctrl: Controller, obs: Obstacles, every: int = 1) -> Callable[[], None]:
+    # pliant.benchmark._tick_fn's body, kept here: the checkouts before issue 15 have no ``every`` argument there
     q, dq = Q_START.copy(), np.full(7, 0.05)
     count = [0]
 

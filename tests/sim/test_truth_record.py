@@ -19,13 +19,17 @@ from pliant.sim.loop import store
 from pliant.sim.truth_record import TruthRecorder
 
 
+def _started(name: str, overrides: list[str]):
+    """A scenario's controller, plant, ground truth and world, reset at the plant's state."""
+    setup = build(registry.load(name, overrides))
+    setup.scene.reset()
+    setup.controller.reset(setup.plant.read())
+    return setup.controller, setup.plant, setup.ground_truth, scenario_world(setup)
+
+
 def test_recorder_writes_what_measure_returns_through_a_push():
     """S3 until the undetected hand has pressed the arm: spheres, a physical body, tissue forces, contacts."""
-    setup = build(registry.load("s3_push", ["duration=8.5"]))
-    scene, ctrl, plant, gt = setup.scene, setup.controller, setup.plant, setup.ground_truth
-    scene.reset()
-    ctrl.reset(plant.read())
-    world = scenario_world(setup)
+    ctrl, plant, gt, world = _started("s3_push", ["duration=8.5"])
     n = 8500
     ref, new = RunLog.allocate(n, gt.channels), RunLog.allocate(n, gt.channels)
     recorder = TruthRecorder(gt, plant, new.channels)
@@ -49,11 +53,7 @@ def test_recorder_blocks_reach_the_log_as_store_writes_them(monkeypatch):
     """S1 with a block of 7 rows: ticks across many blocks, every third tick left out (its rows stay NaN), flushes
     inside a block on the way."""
     monkeypatch.setattr(truth_record, "CHUNK", 7)
-    setup = build(registry.load("s1_three_spheres", ["duration=0.05"]))
-    scene, ctrl, plant, gt = setup.scene, setup.controller, setup.plant, setup.ground_truth
-    scene.reset()
-    ctrl.reset(plant.read())
-    world = scenario_world(setup)
+    ctrl, plant, gt, world = _started("s1_three_spheres", ["duration=0.05"])
     n = 50
     ref, new = RunLog.allocate(n + 4, gt.channels), RunLog.allocate(n + 4, gt.channels)
     recorder = TruthRecorder(gt, plant, new.channels)

@@ -161,8 +161,7 @@ class FusedTick:
             goal, goal_p, dgoal_p, goal_reason = ctrl._goal_now(t)
         else:
             goal, goal_p, dgoal_p = self._fixed_goal(dmp, st), None, None
-        last_t = ctrl._t_dmp  # the DMP's step: nominal when on time (Controller._dmp_dt)
-        dt = ctrl.dt if last_t is None or abs(t - last_t - ctrl.dt) <= 1e-9 else ctrl._dmp_dt(t, commit=False)
+        dt = ctrl._dmp_dt(t, commit=False)
         time_scale, phase = st.item(DK.TAU), st.item(DK.X)
         gflags = 0
         if goal_p is not None:
@@ -206,10 +205,7 @@ class FusedTick:
             flags |= _GOAL_NONFINITE | safety.latch(goal_reason)
         # The DMP step (eqs. 1-4, 15) the kernel made, or the one it left for Python (the own-torque discount).
         if bits & F.STEPPED:
-            if bits >> F.DMP_SHIFT or index < len(ctrl.dmps) - 1:  # a warning, a rejection or a next movement
-                flags |= ctrl._stepped(t, p, goal, bits >> F.DMP_SHIFT, dt)
-            else:
-                dmp._ref = None  # VirtualDMP._after_external_step with code 0
+            flags |= ctrl._stepped(t, p, goal, bits >> F.DMP_SHIFT, dt)
         elif bits & F.NEEDS_E_TAU:
             e_w, de_w = e_p.copy(), de_p.copy()  # writable: the DMP kernel's signature
             e_tau = ctrl._time_scaling_error(q, self._J, M, e_w)

@@ -73,17 +73,22 @@ def mv3_t(a, v0, v1, v2):
     )
 
 
+@njit(cache=True, inline="always")
+def _i_s_ss(ks, kss, s, ss):
+    """``I + ks S + kss S²`` from ``S`` and ``S²`` (``ks = −a`` gives ``I − a S`` bit for bit: a negation is exact)."""
+    return (
+        _I3[0] + ks * s[0] + kss * ss[0], _I3[1] + ks * s[1] + kss * ss[1], _I3[2] + ks * s[2] + kss * ss[2],
+        _I3[3] + ks * s[3] + kss * ss[3], _I3[4] + ks * s[4] + kss * ss[4], _I3[5] + ks * s[5] + kss * ss[5],
+        _I3[6] + ks * s[6] + kss * ss[6], _I3[7] + ks * s[7] + kss * ss[7], _I3[8] + ks * s[8] + kss * ss[8],
+    )  # fmt: skip
+
+
 @njit(cache=True)
 def jr_t(e0, e1, e2):
     """``J_r(e) = I − a S(e) + b S(e)²`` (docs/algorithm.md §1.3)."""
     a, b, _, _, _ = jr_coeffs(math.sqrt(e0 * e0 + e1 * e1 + e2 * e2))
     s = skew_t(e0, e1, e2)
-    ss = mm3_t(s, s)
-    return (
-        _I3[0] - a * s[0] + b * ss[0], _I3[1] - a * s[1] + b * ss[1], _I3[2] - a * s[2] + b * ss[2],
-        _I3[3] - a * s[3] + b * ss[3], _I3[4] - a * s[4] + b * ss[4], _I3[5] - a * s[5] + b * ss[5],
-        _I3[6] - a * s[6] + b * ss[6], _I3[7] - a * s[7] + b * ss[7], _I3[8] - a * s[8] + b * ss[8],
-    )  # fmt: skip
+    return _i_s_ss(-a, b, s, mm3_t(s, s))
 
 
 @njit(cache=True)
@@ -91,12 +96,7 @@ def jr_inv_t(e0, e1, e2):
     """``J_r(e)⁻¹ = I + ½ S(e) + c S(e)²`` (docs/algorithm.md §1.3)."""
     _, _, c, _, _ = jr_coeffs(math.sqrt(e0 * e0 + e1 * e1 + e2 * e2))
     s = skew_t(e0, e1, e2)
-    ss = mm3_t(s, s)
-    return (
-        _I3[0] + 0.5 * s[0] + c * ss[0], _I3[1] + 0.5 * s[1] + c * ss[1], _I3[2] + 0.5 * s[2] + c * ss[2],
-        _I3[3] + 0.5 * s[3] + c * ss[3], _I3[4] + 0.5 * s[4] + c * ss[4], _I3[5] + 0.5 * s[5] + c * ss[5],
-        _I3[6] + 0.5 * s[6] + c * ss[6], _I3[7] + 0.5 * s[7] + c * ss[7], _I3[8] + 0.5 * s[8] + c * ss[8],
-    )  # fmt: skip
+    return _i_s_ss(0.5, c, s, mm3_t(s, s))
 
 
 @njit(cache=True)
