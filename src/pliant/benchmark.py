@@ -244,11 +244,13 @@ def measure(
     """
     result = BenchResult(mj_step_time(ticks))
     result.ticks = tick_table(ticks, spheres)
-    for n, spread in ((1, False), (100, False), (1000, False), (1000, True)):
+    for n, spread, every in ((1, False, 1), (100, False, 1), (1000, False, 1), (1000, False, 33), (1000, True, 1)):
         _, ctrl, _, obs = _setup(n, spread=spread, reuse_outputs=True)
         where = "over the cell" if spread else "near the flange"
         name = f"full tick, reuse_outputs, {n} spheres {where}"
-        result.ticks.append((name, *timeit(_tick_fn(ctrl, obs), max(ticks // 5, 500))))
+        if every > 1:
+            name = "  the same, a new frame every 33rd tick (30 Hz)"
+        result.ticks.append((name, *timeit(_tick_fn(ctrl, obs, every), max(ticks // 5, 500))))
     reach = 10.0 if loop_duration is None else loop_duration
     for dt, label in ((0.001, "1 kHz control, 1 kHz physics"), (0.003, "333 Hz control, 1 kHz physics (3 steps/tick)")):
         result.loops.append((f"reaching, {label}", *closed_loop_rtf(reach, dt), dt))
@@ -282,8 +284,8 @@ def _kernel_fn(ctrl: Controller) -> Callable[[], object]:
     M, g = ctrl.robot.mass_and_gravity(q)
     dmp, z = ctrl.dmp, np.zeros(3)
     args = (
-        q, dq, M, g, fused._arena, fused._table, fused._prev, fused._rows, dmp._st, dmp._cfg, dmp._mw, z, z,
-        fused._tau_cmd_rw, True, False, 1e-3, 0,
+        q, dq, M, g, fused._arena, fused._table, fused._prev, fused._scratch, fused._rows, dmp._st, dmp._cfg,
+        dmp._mw, z, z, fused._tau_cmd_rw, True, False, 1e-3, 0,
     )  # fmt: skip
     return lambda: fused_tick_packed(*args)
 

@@ -24,9 +24,11 @@ def _dmp_steps(k, st, cfg, mw, e, de, v, g, dg, ddg, dt):
 
 
 @njit
-def _fused_ticks(k, q, dq, M, g, arena, table, prev, rows, st, cfg, mw, z, last, stepping):
+def _fused_ticks(k, q, dq, M, g, arena, table, prev, scratch, rows, st, cfg, mw, z, last, stepping):
     for _ in range(k):
-        fused_tick_packed(q, dq, M, g, arena, table, prev, rows, st, cfg, mw, z, z, last, True, stepping, 1e-3, 0)
+        fused_tick_packed(
+            q, dq, M, g, arena, table, prev, scratch, rows, st, cfg, mw, z, z, last, True, stepping, 1e-3, 0
+        )
 
 
 def _allocations(call, k: int) -> int:
@@ -53,18 +55,19 @@ def test_the_dmp_step_allocates_nothing():
     assert _allocations(lambda k: _dmp_steps(k, *args), 50) - _allocations(lambda k: _dmp_steps(k, *args), 0) == 0
 
 
-@pytest.mark.parametrize("stepping", [False, True])
-def test_the_fused_tick_allocates_one_buffer_per_tick(stepping):
-    """The one left: the 6x6 elimination buffer of the nullspace's seven minors (control/_kernels.null_vector)."""
-    _, ctrl, _, obs = B._setup(20, reuse_outputs=True)
+@pytest.mark.parametrize(("stepping", "spheres"), [(False, 20), (True, 20), (True, 100)])
+def test_the_fused_tick_allocates_one_buffer_per_tick(stepping, spheres):
+    """The one left: the 6x6 elimination buffer of the nullspace's seven minors (control/_kernels.null_vector);
+    100 spheres: the data-parallel sphere pass (avoidance/_sphere_pass.py) allocates nothing either."""
+    _, ctrl, _, obs = B._setup(spheres, reuse_outputs=True)
     q, dq = B.Q_START.copy(), np.full(7, 0.05)
     ctrl.step(RobotState(1e-3, q, dq), obs)  # the observation's rows prepared
     fused = ctrl._fused
     assert fused is not None
     M, g = ctrl.robot.mass_and_gravity(q)
     dmp = ctrl.dmp
-    args = (q, dq, M, g, fused._arena, fused._table, fused._prev, fused._rows, dmp._st, dmp._cfg, dmp._mw)
-    args += (np.zeros(3), fused._tau_cmd_rw, stepping)
+    args = (q, dq, M, g, fused._arena, fused._table, fused._prev, fused._scratch, fused._rows, dmp._st, dmp._cfg)
+    args += (dmp._mw, np.zeros(3), fused._tau_cmd_rw, stepping)
 
     def call(k: int) -> None:
         _fused_ticks(k, *args)

@@ -33,6 +33,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from pliant._types import FloatArray
+from pliant.avoidance._sphere_pass import MIN_SPHERES, accumulate_weights, pack_spheres, sphere_pass
 from pliant.avoidance.law import apply_law
 from pliant.avoidance.metric import pair_term
 from pliant.geometry.box import segment_box_witness
@@ -142,6 +143,8 @@ class Workspace(NamedTuple):
         gradient: Pair table ∂d_ij/∂q [m/rad], (C, columns, n), or (0, 0, 0).
         bounds: Scratch: each capsule's axis midpoint [m], half length [m] and squared axis length [m²], (C, 5), for
             the cheap pass that skips a sphere no nearer than the influence distance and the capsule's minimum.
+        sphere_scratch: Scratch of the data-parallel sphere pass (``_sphere_pass``), (rows, spheres), or with no
+            columns below ``MIN_SPHERES`` spheres.
     """
 
     prev_normals: FloatArray
@@ -154,6 +157,7 @@ class Workspace(NamedTuple):
     distance: FloatArray
     gradient: FloatArray
     bounds: FloatArray
+    sphere_scratch: FloatArray
 
 
 class KernelStats(NamedTuple):
@@ -180,19 +184,6 @@ def _add_grad(out, JA, JB, c, t, nx, ny, nz, coef):  # pragma: no cover - jitted
         ga = nx * JA[c, 0, k] + ny * JA[c, 1, k] + nz * JA[c, 2, k]
         gb = nx * JB[c, 0, k] + ny * JB[c, 1, k] + nz * JB[c, 2, k]
         out[k] += coef * (u * ga + t * gb)
-
-
-@njit(cache=True)
-def _acc(acc, c, t, nx, ny, nz, coef):  # pragma: no cover - jitted
-    """Accumulate coef * n into the J_A (row 2c) and J_B (row 2c+1) weights of capsule c."""
-    u = coef * (1.0 - t)
-    v = coef * t
-    acc[2 * c, 0] += u * nx
-    acc[2 * c, 1] += u * ny
-    acc[2 * c, 2] += u * nz
-    acc[2 * c + 1, 0] += v * nx
-    acc[2 * c + 1, 1] += v * ny
-    acc[2 * c + 1, 2] += v * nz
 
 
 @njit(cache=True)
@@ -327,7 +318,18 @@ def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cove
     for p in range(nsp):
         wcol[spairs[p, 2]] += w[spairs[p, 0]]
     scale = rho / prm.influence
-    for row in range(no + nsp):
+    # Many spheres: their pairs in data-parallel loops (``_sphere_pass``: the same terms, summed in another order);
+    # the row loop below then starts after them. Not with the soft saturation or the pair table (as the cull).
+    row0 = 0
+    scr = work.sphere_scratch
+    if cull and ns >= MIN_SPHERES and scr.shape[1] >= ns:
+        nv, dropped_s = pack_spheres(sc, sr, sv, scr)
+        if nv > 0:  # (-1: a coordinate too large for it, the scalar pass rescales; 0: nothing valid)
+            S, T, best, bi, bj = sphere_pass(A, B, rad, w, W, scr, rho, prm.d_min, scale, acc, cap_min)
+            dropped += dropped_s
+            nvalid += nv
+            row0 = ns
+    for row in range(row0, no + nsp):
         kind, i0, i1, ib, wsum, pscale, jb = _CAPSULE, 0, C, -1, W, scale, 0
         ox = oy = oz = bx = by = bz = ro = pnx = pny = pnz = 0.0
         # velocity of the obstacle's witness point [m/s]: a sphere's or box centre's, a capsule's endpoints
@@ -426,11 +428,11 @@ def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cove
             S += wf * inv
             if gc != 0.0:
                 coef = wf * gc * pscale
-                _acc(acc, i, t, nx, ny, nz, coef)
+                accumulate_weights(acc, i, t, nx, ny, nz, coef)
                 # ∂d/∂t = -nᵀ v_Q (envelope theorem; n points from the obstacle to the capsule)
                 T -= coef * (nx * wvx + ny * wvy + nz * wvz)
                 if ib >= 0:  # capsule ib's witness moves with q too: it enters with the opposite sign
-                    _acc(acc, ib, t_b, nx, ny, nz, -coef)
+                    accumulate_weights(acc, ib, t_b, nx, ny, nz, -coef)
                 prev[j, i, 0], prev[j, i, 1], prev[j, i, 2] = nx, ny, nz
             if store:
                 d_tab[i, j] = d

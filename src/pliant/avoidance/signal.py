@@ -12,6 +12,7 @@ from numpy.typing import ArrayLike
 from pliant._types import FloatArray
 from pliant._validate import as_array
 from pliant.avoidance._kernels import BOX_WIDTH, KernelParams, Workspace, avoidance_kernel, pack_boxes
+from pliant.avoidance._sphere_pass import MIN_SPHERES, new_scratch
 from pliant.avoidance.params import DEFAULT_SELF_PAIRS, AvoidanceParams
 from pliant.errors import ConfigError, ShapeError
 from pliant.geometry.obstacles import Obstacles
@@ -104,7 +105,7 @@ class AvoidanceField:
         self._C = -1
         self._self_rows: tuple[int, ...] = ()
         self._params_args: tuple[Any, ...] = ()
-        self._work = Workspace(*(np.zeros(0),) * 10)
+        self._work = Workspace(*(np.zeros(0),) * 11)
         self._work_args: tuple[Any, ...] = ()
         self._boxes = _NO_BOXES
 
@@ -152,6 +153,7 @@ class AvoidanceField:
             distance=_EMPTY2,
             gradient=_EMPTY3,
             bounds=np.zeros((c, 5)),
+            sphere_scratch=new_scratch(c, 0),
         )
         self._work_args = tuple(self._work)
 
@@ -185,6 +187,10 @@ class AvoidanceField:
         cols += nb + len(self._self_rows)
         if self._work.prev_normals.shape[0] != cols:  # obstacle set changed: forget old normals
             self._work = self._work._replace(prev_normals=np.zeros((cols, capsules, 3)))
+            self._work_args = tuple(self._work)
+        ns = ob.sphere_centers.shape[0]
+        if self._work.sphere_scratch.shape[1] != (ns if ns >= MIN_SPHERES else 0):
+            self._work = self._work._replace(sphere_scratch=new_scratch(capsules, ns))
             self._work_args = tuple(self._work)
         # without box centres there are no box rows (mismatched rotations or extents of an unvalidated
         # ``Obstacles.trusted`` are the safety layer's to reject, and _box_rows raises on them)

@@ -216,10 +216,11 @@ def _v3(arena, table, k):
 
 
 @njit(cache=True)
-def fused_tick_packed(q, dq, M, g, arena, table, prev, obstacles, st, cfg, mw, goal, dgoal, last, has_last, step, dt,
-                      goal_flags):  # fmt: skip
+def fused_tick_packed(q, dq, M, g, arena, table, prev, scratch, obstacles, st, cfg, mw, goal, dgoal, last, has_last,
+                      step, dt, goal_flags):  # fmt: skip
     """:func:`fused_tick` with its constants, state and buffers as views of ``arena`` (see ``E_*``; ``table`` holds
-    each entry's start and dimensions, the int entries in its tail); ``prev`` is the avoidance's normal memory,
+    each entry's start and dimensions, the int entries in its tail); ``prev`` is the avoidance's normal memory and
+    ``scratch`` its sphere pass's scratch (both sized per observation),
     ``last`` the rate limit's last command (``has_last``), the rest as in :func:`fused_tick`."""
     sc = _v1(arena, table, E_SCALARS)
     chain = (
@@ -241,7 +242,7 @@ def fused_tick_packed(q, dq, M, g, arena, table, prev, obstacles, st, cfg, mw, g
     work = (
         prev, _v2(arena, table, E_ACC), _v1(arena, table, E_COLUMN_WEIGHT), _v1(arena, table, E_DM_DQ),
         _v1(arena, table, E_DQ_OBS), _v1(arena, table, E_V_OBS), _v1(arena, table, E_CAPSULE_MIN),
-        empty.reshape((0, 0)), empty.reshape((0, 0, 0)), _v2(arena, table, E_BOUNDS),
+        empty.reshape((0, 0)), empty.reshape((0, 0, 0)), _v2(arena, table, E_BOUNDS), scratch,
     )  # fmt: skip
     avoid = (sc[SC_USE_AVOID] != 0.0, _v1(arena, table, E_RADIUS), _v1(arena, table, E_WEIGHT), params, work)
     impedance = (

@@ -86,6 +86,7 @@ class FusedTick:
             self._prepare(Obstacles())  # sets the field up for the robot's capsules
         else:  # a copied controller's field: keep its normal memory (the first tick prepares its observation)
             self._prev = self._field._work.prev_normals
+            self._scratch = self._field._work.sphere_scratch
         self._arena, self._table, views = build_arena(ctrl, self._field, self._use_avoidance, self._size)
         self._J = views[F.E_J]
         #: Ticks the fused call ran (the others held or ran staged).
@@ -132,6 +133,7 @@ class FusedTick:
         capsules = self._ctrl.robot.capsule_radius.shape[0]
         self._rows = self._field.kernel_tuples(obstacles, capsules)[0]
         self._prev = self._field._work.prev_normals  # the normal memory: resized when the column count changed
+        self._scratch = self._field._work.sphere_scratch  # resized when the sphere count changed
         # boxes are packed into a buffer per call: an estimate's boxes move in place, so pack them every tick
         self._seen = obstacles if obstacles.box_centers.shape[0] == 0 else None
 
@@ -173,7 +175,7 @@ class FusedTick:
         out = self._out
         try:
             bits = F.fused_tick_packed(
-                q, dq, M, g, self._arena, self._table, self._prev, self._rows, st, dmp._cfg, dmp._mw,
+                q, dq, M, g, self._arena, self._table, self._prev, self._scratch, self._rows, st, dmp._cfg, dmp._mw,
                 _ZERO3 if goal_p is None else goal_p, _ZERO3 if dgoal_p is None else dgoal_p,
                 self._tau_cmd_rw if last is None else last, last is not None, stepping, dt, gflags,
             )  # fmt: skip
