@@ -1,4 +1,4 @@
-"""``pliant campaign SCENARIO --trials N``: the comparison campaign behind the command line (cli.py parses)."""
+"""``pliant campaign SCENARIO --trials N``: the comparison campaign behind the command line (pliant.cli parses)."""
 
 from __future__ import annotations
 
