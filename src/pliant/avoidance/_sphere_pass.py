@@ -38,8 +38,8 @@ from pliant.geometry.segment import LENGTH_EPS, NORMAL_EPS, fallback_normal
 
 #: LLVM fast-math flags without 'nnan'/'ninf' (the row checks test isfinite).
 _FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
-#: From this many sphere rows on the kernel uses this pass (fewer: the scalar pass; docs/decisions.md says why 48).
-MIN_SPHERES = 48
+#: From this many sphere rows on the kernel uses this pass (fewer: the scalar pass; docs/decisions.md says why 20).
+MIN_SPHERES = 20
 #: Largest |coordinate| [m] (and radius, speed) the pass takes; beyond it the scalar pass with its rescaling runs.
 MAX_COORDINATE = 1e6
 #: Rows of the scratch array before the per-capsule rows: x, y, z, r, vx, vy, vz, then a row whose first value
