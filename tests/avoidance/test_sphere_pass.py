@@ -4,6 +4,10 @@ where coordinates are too large for it."""
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
+import textwrap
 from dataclasses import replace
 from typing import Any
 
@@ -91,26 +95,64 @@ def test_the_vector_pass_runs_from_min_spheres_on(chain, vel_limits):
     assert at["vector"][0].m != at["scalar"][0].m or not np.array_equal(at["vector"][1][0], at["scalar"][1][0])
 
 
-def test_invalid_rows_are_dropped_and_counted_as_in_the_scalar_pass(chain, vel_limits):
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf], ids=["nan", "inf", "-inf"])
+def test_invalid_rows_are_dropped_and_counted_as_in_the_scalar_pass(chain, vel_limits, bad):
+    """One kind of bad value per case: an inf must be dropped like a NaN, not sent to the scalar pass as a large
+    coordinate (which would hide a NaN row that the vector pass failed to drop)."""
     rng = np.random.default_rng(4)
     q = rng.uniform(-2, 2, 7)
     good = _dense(chain, q, 100, rng)
     c, r, v = good.sphere_centers.copy(), good.sphere_radii.copy(), good.sphere_velocities.copy()
-    c[1, 0], c[40, 2], r[5], v[60, 1], r[99] = np.nan, np.inf, -0.1, np.nan, np.nan
-    bad = replace(good, sphere_centers=c, sphere_radii=r, sphere_velocities=v)
-    out = _Paths(vel_limits).tick(chain.kin(q), bad)
+    c[1, 0], c[40, 2], r[5], v[60, 1], r[99] = bad, bad, -0.1, bad, bad
+    out = _Paths(vel_limits).tick(chain.kin(q), replace(good, sphere_centers=c, sphere_radii=r, sphere_velocities=v))
     _assert_agree(out)
-    assert out["vector"][0].dropped == 5
+    assert out["vector"][0].dropped == 5 and np.isfinite(out["vector"][1][0]).all()
 
 
-def test_coordinates_too_large_for_it_take_the_scalar_pass_bit_for_bit(chain, vel_limits):
+def test_nan_rows_are_dropped_with_a_fresh_numba_cache(tmp_path):
+    """Compiled from an empty cache, the pass's row check is built inside the kernel: it must not take the kernel's
+    fast-math flags, under which LLVM folds numba's isfinite to true and a NaN row went into the sums."""
+    script = textwrap.dedent(
+        """
+        import numpy as np
+        from pliant.avoidance.params import AvoidanceParams
+        from pliant.avoidance.signal import AvoidanceField
+        from pliant.geometry.obstacles import Obstacles
+        from pliant.robot.model import RobotModel
+
+        robot = RobotModel()
+        kin = robot.update(np.array([0.3, -0.6, 0.4, 1.1, -0.2, 0.5, 0.1]), np.zeros(7))
+        mid = 0.5 * (kin.capsules.A + kin.capsules.B)
+        centres = np.vstack([np.random.default_rng(0).uniform(4, 6, (53, 3)), mid + 0.1, [[np.nan, 0.0, 0.0]]])
+        ob = Obstacles(sphere_centers=centres, sphere_radii=np.full(60, 0.05))
+        s = AvoidanceField(AvoidanceParams(), robot.velocity_limit).evaluate(kin, ob)
+        ref = AvoidanceField(AvoidanceParams(), robot.velocity_limit).evaluate(kin, ob.sanitized()[0])
+        assert s.dropped == 1 and np.isfinite(s.dm_dq).all(), (s.dropped, s.dm_dq)
+        assert abs(s.m - ref.m) < 1e-12, (s.m, ref.m)
+        print("ok")
+        """
+    )
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "numba")}
+    run = subprocess.run([sys.executable, "-c", script], env=env, capture_output=True, text=True, timeout=600)
+    assert run.returncode == 0 and run.stdout.strip() == "ok", run.stderr[-2000:]
+
+
+@pytest.mark.parametrize(
+    ("row", "centre", "velocity"),
+    [(7, [2 * MAX_COORDINATE, 0.0, 0.0], None), (7, [1e308, 1e308, 0.0], None), (0, None, [1e308, 1e308, 0.0])],
+    ids=["2e6 m", "1e308 m (its coordinates' sum overflows)", "a near sphere at 1e308 m/s"],
+)
+def test_values_too_large_for_it_take_the_scalar_pass_bit_for_bit(chain, vel_limits, row, centre, velocity):
     rng = np.random.default_rng(5)
     q = rng.uniform(-2, 2, 7)
     ob = _dense(chain, q, 100, rng)
-    centres = ob.sphere_centers.copy()
-    centres[7] = [2 * MAX_COORDINATE, 0.0, 0.0]
-    out = _Paths(vel_limits).tick(chain.kin(q), ob.with_spheres(centres, ob.sphere_radii, ob.sphere_velocities))
-    assert out["vector"][0] == out["scalar"][0]
+    centres, velocities = ob.sphere_centers.copy(), ob.sphere_velocities.copy()
+    if centre is not None:
+        centres[row] = centre
+    if velocity is not None:
+        velocities[row] = velocity
+    out = _Paths(vel_limits).tick(chain.kin(q), ob.with_spheres(centres, ob.sphere_radii, velocities))
+    assert out["vector"][0] == out["scalar"][0] and out["vector"][0].dropped == 0
     for x, y in zip(out["vector"][1], out["scalar"][1], strict=True):
         np.testing.assert_array_equal(x, y)
 
@@ -152,3 +194,21 @@ def test_a_centre_crossing_the_axis_keeps_its_last_normal(chain, vel_limits):
     # the push keeps the direction it had before the centre reached the axis
     g0, g_on = grads[1], grads[-1]
     assert g0 @ g_on == pytest.approx(np.linalg.norm(g0) * np.linalg.norm(g_on), rel=1e-6)
+
+
+def test_a_dropped_tick_keeps_the_normal_memory(chain, vel_limits):
+    """A sphere nears an axis, drops out for a tick (a NaN row: a sensor dropout), then comes back on the axis: the
+    push keeps the approach direction, as in the scalar pass (the parked row's normal must not replace the memory)."""
+    q = np.array([0.3, -0.6, 0.4, 1.1, -0.2, 0.5, 0.1])
+    kin = chain.kin(q)
+    c = kin.capsules
+    mid = 0.5 * (c.A[3] + c.B[3])
+    axis = (c.B[3] - c.A[3]) / np.linalg.norm(c.B[3] - c.A[3])
+    side = np.cross(axis, [0.0, 0.0, 1.0])
+    side /= np.linalg.norm(side)
+    far = np.random.default_rng(7).uniform(4.0, 6.0, (MIN_SPHERES + 10, 3))
+    paths = _Paths(vel_limits)
+    for centre in (mid - 2e-3 * side, mid - 1e-3 * side, np.full(3, np.nan), mid, mid):
+        centres = np.vstack([far, centre])
+        out = paths.tick(kin, Obstacles().with_spheres(centres, np.full(len(centres), 0.02)))
+        _assert_agree(out)

@@ -325,7 +325,7 @@ def avoidance_kernel(capsules, obstacles, params, workspace):  # pragma: no cove
     if cull and ns >= MIN_SPHERES and scr.shape[1] >= ns:
         nv, dropped_s = pack_spheres(sc, sr, sv, scr)
         if nv > 0:  # (-1: a coordinate too large for it, the scalar pass rescales; 0: nothing valid)
-            S, T, best, bi, bj = sphere_pass(A, B, rad, w, W, scr, rho, prm.d_min, scale, acc, cap_min)
+            S, T, best, bi, bj = sphere_pass(A, B, rad, w, W, scr, dropped_s, rho, prm.d_min, scale, acc, cap_min)
             dropped += dropped_s
             nvalid += nv
             row0 = ns

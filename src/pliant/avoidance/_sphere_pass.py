@@ -17,13 +17,16 @@ The normal memory of sphere pairs lives in the scratch array here (by sphere row
 into one (stores under a condition would keep the loop scalar) and reads the coincident pairs' last normal from the
 other. So the memory holds each pair's last normal also outside the influence zone (the scalar pass keeps the last
 one inside it). A tick that falls back to the scalar pass reads the scalar pass's own memory, which this pass does
-not keep up to date. An invalid row keeps its index (it is moved far away), so every sphere keeps its memory.
+not keep up to date. An invalid row keeps its index (it is moved far away and its memory carried over), so every
+sphere keeps its memory.
 
 The sums are taken in another order than the scalar pass's, so the results agree with it to round-off (~1e-15
-relative; tests/avoidance/test_sphere_pass.py), not bit for bit; the kernel therefore uses this pass only from
-:data:`MIN_SPHERES` spheres on, which no shipped scenario reaches, and only with the hard saturation and without
-the pair table. Coordinates beyond :data:`MAX_COORDINATE` (where the scalar geometry rescales to avoid overflow)
-send the tick to the scalar pass.
+relative; tests/avoidance/test_sphere_pass.py), not bit for bit, except where round-off decides a discrete choice: a
+pair at the influence distance to ~1e-16 m is in the zone in one pass and out in the other (the hard saturation's
+gradient jumps there), and two spheres within ~1e-16 m of the same distance may swap as the closest pair. The kernel
+therefore uses this pass only from :data:`MIN_SPHERES` spheres on, which no shipped scenario reaches, and only with
+the hard saturation and without the pair table. A finite value beyond :data:`MAX_COORDINATE` (where the scalar
+geometry rescales to avoid overflow) sends the tick to the scalar pass.
 """
 
 from __future__ import annotations
@@ -47,7 +50,8 @@ MAX_COORDINATE = 1e6
 _HEAD = 8
 #: Rows per capsule: d, t, coincident (1.0: the witness points coincide), then two normal memories (nx, ny, nz).
 _PER_CAPSULE = 9
-#: Where an invalid row is put (its terms are zero there, and it is never the closest of a valid row) [m].
+#: Where an invalid row is put, with radius -1 (its terms are zero there, and it is never the closest of a valid
+#: row) [m].
 _FAR = 1e9
 
 
@@ -75,20 +79,32 @@ def accumulate_weights(acc, c, t, nx, ny, nz, coef):  # pragma: no cover - jitte
     acc[2 * c + 1, 2] += v * nz
 
 
-@njit(cache=True)
+@njit(cache=True, fastmath=False)  # explicit: a callee without flags inherits the kernel's, which fold isfinite
+def _value_code(v):  # pragma: no cover - jitted
+    """0: a finite value within :data:`MAX_COORDINATE`; 1: not finite; 2: finite beyond it."""
+    if not math.isfinite(v):
+        return 1
+    return 2 if abs(v) > MAX_COORDINATE else 0
+
+
+@njit(cache=True, fastmath=False)  # (see _value_code: compiled inside the kernel it would inherit its fast-math)
 def pack_spheres(sc, sr, sv, scr):  # pragma: no cover - jitted
-    """Copy the sphere rows into ``scr``'s head rows, an invalid row (``Obstacles.sanitized``'s rules) as a point
-    :data:`_FAR` away; returns (valid rows, invalid rows), or (-1, 0) when a value exceeds :data:`MAX_COORDINATE`
-    (the caller runs the scalar pass instead). Rows keep their index, so the normal memory stays with its sphere."""
+    """Copy the sphere rows into ``scr``'s head rows, an invalid row (a non-finite value or a negative radius:
+    ``Obstacles.sanitized``'s rules) as a point :data:`_FAR` away with radius -1 (the mark :func:`sphere_pass`
+    keeps its memory by); returns (valid rows, invalid rows), or (-1, 0) when a finite value exceeds
+    :data:`MAX_COORDINATE` (the caller runs the scalar pass instead). Rows keep their index, so the normal memory
+    stays with its sphere."""
     nv, dropped = 0, 0
     for j in range(sc.shape[0]):
         x, y, z, r = sc[j, 0], sc[j, 1], sc[j, 2], sr[j]
         vx, vy, vz = sv[j, 0], sv[j, 1], sv[j, 2]
-        s = abs(x) + abs(y) + abs(z) + abs(vx) + abs(vy) + abs(vz) + r
-        if not (math.isfinite(s) and r >= 0.0):  # a NaN or inf anywhere makes s non-finite
+        code = 0
+        for v in (x, y, z, r, vx, vy, vz):
+            code = max(code, _value_code(v))
+        if code == 1 or r < 0.0:
             dropped += 1
-            x, y, z, r, vx, vy, vz = _FAR, _FAR, _FAR, 0.0, 0.0, 0.0, 0.0
-        elif s > MAX_COORDINATE:
+            x, y, z, r, vx, vy, vz = _FAR, _FAR, _FAR, -1.0, 0.0, 0.0, 0.0
+        elif code == 2:
             return -1, 0
         else:
             nv += 1
@@ -175,10 +191,22 @@ def _coincident(scr, i, mem, ux, uy, uz, rho, d_min, pscale, coef0, acc):  # pra
 
 
 @njit(cache=True)
-def sphere_pass(A, B, rad, w, W, scr, rho, d_min, pscale, acc, cap_min):  # pragma: no cover - jitted
+def _carry_memory(scr, i, mem):  # pragma: no cover - jitted
+    """This tick's normal memory of capsule i takes last tick's for the rows marked invalid (radius -1)."""
+    base = _HEAD + _PER_CAPSULE * i
+    now, last = base + 3 + 3 * mem, base + 3 + 3 * (1 - mem)
+    for k in range(scr.shape[1]):
+        if scr[3, k] < 0.0:
+            scr[now, k], scr[now + 1, k], scr[now + 2, k] = scr[last, k], scr[last + 1, k], scr[last + 2, k]
+
+
+@njit(cache=True)
+def sphere_pass(A, B, rad, w, W, scr, invalid, rho, d_min, pscale, acc, cap_min):  # pragma: no cover - jitted
     """All (capsule, sphere) pairs of the packed spheres (:func:`pack_spheres`, at least one valid), hard saturation.
 
-    Adds each pair's gradient weights to ``acc`` (rows 2i, 2i+1, as the scalar pass), lowers ``cap_min`` and returns
+    ``invalid``: the rows :func:`pack_spheres` marked invalid (their normal memory is carried over, as the scalar
+    pass keeps a dropped row's). Adds each pair's gradient weights to ``acc`` (rows 2i, 2i+1, as the scalar pass),
+    lowers ``cap_min`` and returns
     ``(S', T, best d, capsule, sphere row)``: the scalar pass's sums S and T over these pairs and the closest pair
     (the scalar pass's tie rule: the lowest sphere row, then the lowest capsule).
     """
@@ -205,6 +233,8 @@ def sphere_pass(A, B, rad, w, W, scr, rho, d_min, pscale, acc, cap_min):  # prag
         if coincident > 0.0:
             tv += _coincident(scr, i, mem, ux, uy, uz, rho, d_min, pscale, coef0, acc)
         Tsum -= tv
+        if invalid:  # step 2 wrote the parked rows' normals: they keep last tick's
+            _carry_memory(scr, i, mem)
         dmin = _min(scr[_HEAD + _PER_CAPSULE * i])
         if dmin < cap_min[i]:
             cap_min[i] = dmin
