@@ -21,7 +21,7 @@ from pydantic import BaseModel
 from pydantic.fields import FieldInfo
 from pydantic_core import PydanticUndefined
 
-from pliant.scenarios import config
+from pliant.scenarios import config, obstacle_config
 from pliant.scenarios.params_section import ParamsSection
 
 #: A bracketed unit in a description: ``[m]``, ``[N/m x3, Nm/rad x3]``, ``[-]`` (not ``[0, 1]`` or ``[paper: 8]``).
@@ -270,7 +270,7 @@ def _motion_types() -> str:
         "| type | keys (required in bold) |",
         "|---|---|",
     ]
-    needs = config._MOTION_NEEDS
+    needs = obstacle_config._MOTION_NEEDS
     for kind, keys in config.MOTION_KEYS.items():
         listed = ", ".join(f"**`{k}`**" if k in needs[kind] else f"`{k}`" for k in keys)
         rows.append(f"| `{kind}` | {listed} |")
