@@ -158,3 +158,26 @@ def test_the_fused_prediction_and_inflation_equals_predict_then_filter_estimated
                 np.testing.assert_array_equal(getattr(oa, name), getattr(ob, name), err_msg=name)
     # the inflation acted (the layers' sizes are grown, not the estimate's)
     assert np.all(a.obstacles.sphere_radii > fused_est.estimate.obstacles.sphere_radii)
+
+
+def test_a_thousand_tracks_with_outliers_give_the_general_paths_numbers():
+    """The fast path's two-pass update (inliers without a call per point, then the outliers one by one) against the
+    general path's per-point update, bit for bit, on 1000 tracks whose every 37th row jumps for 4 frames (outliers,
+    then re-initialisations)."""
+    rng = np.random.default_rng(11)
+    centres = rng.uniform(-1.0, 1.0, (1000, 3))
+    fast, general = ObstacleEstimator(PARAMS), ObstacleEstimator(PARAMS)
+    general.fast_path = False
+    for frame in range(20):
+        t = frame / 30
+        sc = centres + 0.1 * t + rng.normal(0, 0.003, centres.shape)
+        if 8 <= frame < 12:
+            sc[::37] += 1.0
+        obs = Obstacles.trusted(
+            sc, np.full(1000, 0.05), np.zeros_like(sc), PLANES.plane_points, PLANES.plane_normals,
+            PLANES.plane_influence, np.zeros((0, 3)), np.zeros((0, 3)), np.zeros(0), t, np.zeros((0, 3)),
+            np.zeros((0, 3, 3)), np.zeros((0, 3)),
+        )  # fmt: skip
+        assert fast.update(obs) and general.update(obs)
+        _same(fast, general, t + 0.02)
+    assert fast.fast_frames == 19 and fast.outliers > 0 and fast.reinitialised > 0
