@@ -172,18 +172,21 @@ def test_a_tie_goes_to_the_first_sphere_row_as_in_the_scalar_pass(chain, vel_lim
     assert tied["vector"][0].best_column == first
 
 
+def _axis_cell(chain: RandomChain) -> tuple[Any, np.ndarray, np.ndarray, np.ndarray]:
+    """A pose, the mid point of capsule 3's axis, a unit direction across that axis, and MIN_SPHERES + 10 spheres'
+    centres outside the influence zone (so the vector pass runs)."""
+    kin = chain.kin(np.array([0.3, -0.6, 0.4, 1.1, -0.2, 0.5, 0.1]))
+    c = kin.capsules
+    mid = 0.5 * (c.A[3] + c.B[3])
+    side = np.cross(c.B[3] - c.A[3], [0.0, 0.0, 1.0])
+    far = np.random.default_rng(7).uniform(4.0, 6.0, (MIN_SPHERES + 10, 3))
+    return kin, mid, side / np.linalg.norm(side), far
+
+
 def test_a_centre_crossing_the_axis_keeps_its_last_normal(chain, vel_limits):
     """δ -> 0 (docs/algorithm.md §6.1) among many spheres: the pair takes its normal of the tick before, as in the
     scalar pass, over several ticks on the axis."""
-    q = np.array([0.3, -0.6, 0.4, 1.1, -0.2, 0.5, 0.1])
-    kin = chain.kin(q)
-    c = kin.capsules
-    mid = 0.5 * (c.A[3] + c.B[3])
-    axis = (c.B[3] - c.A[3]) / np.linalg.norm(c.B[3] - c.A[3])
-    side = np.cross(axis, [0.0, 0.0, 1.0])
-    side /= np.linalg.norm(side)
-    rng = np.random.default_rng(7)
-    far = rng.uniform(4.0, 6.0, (MIN_SPHERES + 10, 3))  # outside the zone
+    kin, mid, side, far = _axis_cell(chain)
     paths = _Paths(vel_limits)
     grads = []
     for offset in (2e-3, 1e-3, 0.0, 0.0, 0.0):
@@ -199,14 +202,7 @@ def test_a_centre_crossing_the_axis_keeps_its_last_normal(chain, vel_limits):
 def test_a_dropped_tick_keeps_the_normal_memory(chain, vel_limits):
     """A sphere nears an axis, drops out for a tick (a NaN row: a sensor dropout), then comes back on the axis: the
     push keeps the approach direction, as in the scalar pass (the parked row's normal must not replace the memory)."""
-    q = np.array([0.3, -0.6, 0.4, 1.1, -0.2, 0.5, 0.1])
-    kin = chain.kin(q)
-    c = kin.capsules
-    mid = 0.5 * (c.A[3] + c.B[3])
-    axis = (c.B[3] - c.A[3]) / np.linalg.norm(c.B[3] - c.A[3])
-    side = np.cross(axis, [0.0, 0.0, 1.0])
-    side /= np.linalg.norm(side)
-    far = np.random.default_rng(7).uniform(4.0, 6.0, (MIN_SPHERES + 10, 3))
+    kin, mid, side, far = _axis_cell(chain)
     paths = _Paths(vel_limits)
     for centre in (mid - 2e-3 * side, mid - 1e-3 * side, np.full(3, np.nan), mid, mid):
         centres = np.vstack([far, centre])

@@ -63,29 +63,24 @@ def init_point(state, p, z0, z1, z2, t, r2, v02):
     state[p, 10] = 0.0
 
 
-@njit(cache=True)
-def _update_point(state, p, z0, z1, z2, stamp, q, r2, v02, gate, reinit, counts):
-    """Kalman update of point ``p`` with the finite measurement z taken at ``stamp`` (see :func:`update_points`)."""
+@njit(cache=True, inline="always")
+def _innovation(state, p, z0, z1, z2, stamp, q, r2):  # pragma: no cover - jitted
+    """Point ``p``'s estimate predicted to ``stamp`` and its innovation: (d, a, b, c, x0, x1, x2, n0, n1, n2, s) with
+    the covariance F P F^T + Q = [[a, b], [b, c]] and s = a + r^2 (inlined: no call in the update loops)."""
     d = stamp - state[p, 9]
-    if not d >= 0.0:
-        return
     ppp, ppv, pvv = state[p, 6], state[p, 7], state[p, 8]
-    # predicted covariance F P F^T + Q
     a = ppp + 2.0 * d * ppv + d * d * pvv + q * d * d * d / 3.0
     b = ppv + d * pvv + q * d * d / 2.0
     c = pvv + q * d
     x0 = state[p, 0] + d * state[p, 3]
     x1 = state[p, 1] + d * state[p, 4]
     x2 = state[p, 2] + d * state[p, 5]
-    n0, n1, n2 = z0 - x0, z1 - x1, z2 - x2
-    s = a + r2
-    if (n0 * n0 + n1 * n1 + n2 * n2) / s > gate:
-        counts[0] += 1
-        state[p, 10] += 1.0
-        if state[p, 10] >= reinit:
-            init_point(state, p, z0, z1, z2, stamp, r2, v02)
-            counts[1] += 1
-        return
+    return d, a, b, c, x0, x1, x2, z0 - x0, z1 - x1, z2 - x2, a + r2
+
+
+@njit(cache=True, inline="always")
+def _correct(state, p, a, b, c, x0, x1, x2, n0, n1, n2, s, stamp):  # pragma: no cover - jitted
+    """The Kalman correction of point ``p`` with the terms of :func:`_innovation` (an inlier)."""
     k0, k1 = a / s, b / s
     state[p, 0] = x0 + k0 * n0
     state[p, 1] = x1 + k0 * n1
@@ -101,6 +96,22 @@ def _update_point(state, p, z0, z1, z2, stamp, q, r2, v02, gate, reinit, counts)
 
 
 @njit(cache=True)
+def _update_point(state, p, z0, z1, z2, stamp, q, r2, v02, gate, reinit, counts):
+    """Kalman update of point ``p`` with the finite measurement z taken at ``stamp`` (see :func:`update_points`)."""
+    d, a, b, c, x0, x1, x2, n0, n1, n2, s = _innovation(state, p, z0, z1, z2, stamp, q, r2)
+    if not d >= 0.0:
+        return
+    if (n0 * n0 + n1 * n1 + n2 * n2) / s > gate:
+        counts[0] += 1
+        state[p, 10] += 1.0
+        if state[p, 10] >= reinit:
+            init_point(state, p, z0, z1, z2, stamp, r2, v02)
+            counts[1] += 1
+        return
+    _correct(state, p, a, b, c, x0, x1, x2, n0, n1, n2, s, stamp)
+
+
+@njit(cache=True)
 def _update_block(state, p0, meas, stamp, q, r2, v02, gate, reinit, counts):
     """:func:`_update_point` of points ``p0, p0 + 1, ...`` with the finite rows of ``meas``, every point's estimate
     older than ``stamp``, in two passes: the inliers without a call or an early return in the loop (3-4x faster
@@ -109,29 +120,9 @@ def _update_block(state, p0, meas, stamp, q, r2, v02, gate, reinit, counts):
     rest = 0
     for i in range(meas.shape[0]):
         p = p0 + i
-        d = stamp - state[p, 9]
-        ppp, ppv, pvv = state[p, 6], state[p, 7], state[p, 8]
-        a = ppp + 2.0 * d * ppv + d * d * pvv + q * d * d * d / 3.0
-        b = ppv + d * pvv + q * d * d / 2.0
-        c = pvv + q * d
-        x0 = state[p, 0] + d * state[p, 3]
-        x1 = state[p, 1] + d * state[p, 4]
-        x2 = state[p, 2] + d * state[p, 5]
-        n0, n1, n2 = meas[i, 0] - x0, meas[i, 1] - x1, meas[i, 2] - x2
-        s = a + r2
+        d, a, b, c, x0, x1, x2, n0, n1, n2, s = _innovation(state, p, meas[i, 0], meas[i, 1], meas[i, 2], stamp, q, r2)
         if d >= 0.0 and not (n0 * n0 + n1 * n1 + n2 * n2) / s > gate:
-            k0, k1 = a / s, b / s
-            state[p, 0] = x0 + k0 * n0
-            state[p, 1] = x1 + k0 * n1
-            state[p, 2] = x2 + k0 * n2
-            state[p, 3] += k1 * n0
-            state[p, 4] += k1 * n1
-            state[p, 5] += k1 * n2
-            state[p, 6] = a - k0 * a
-            state[p, 7] = b - k0 * b
-            state[p, 8] = c - k1 * b
-            state[p, 9] = stamp
-            state[p, 10] = 0.0
+            _correct(state, p, a, b, c, x0, x1, x2, n0, n1, n2, s, stamp)
         else:
             rest += 1
     if rest:  # outliers (and points not older than the frame): the per-point update, counts and re-initialisation
