@@ -85,8 +85,8 @@ def tick_table(ticks: int = 5000, spheres: int = 20) -> list[tuple[str, float, f
         (f"full tick, fused ({spheres} spheres + plane, new frame each tick)", *timeit(_tick_fn(ctrl, obs), ticks)),
         ("  the same, reuse_outputs (no array allocated per tick)", *timeit(_tick_fn(reused, obs), ticks)),
         ("  the same, a new frame every 33rd tick (30 Hz)", *timeit(_tick_fn(reused, obs, 33), ticks)),
-        ("  its compiled call alone (fused_tick_packed)", *timeit(_kernel_fn(reused), ticks)),
-        ("  its Pinocchio pass (M, g)", *timeit(lambda: robot.mass_and_gravity(q), ticks)),
+        ("  its compiled call alone (fused_tick_packed)", *timeit(_kernel_fn(reused, obs), ticks)),
+        ("  its Pinocchio pass (M, g)", *timeit(lambda: robot.mass_and_gravity_in_place(q), ticks)),
         ("full tick, staged (each stage its own call, the reference)", *timeit(_tick_fn(staged, obs), ticks)),
         ("  model update (Pinocchio M, g + numba kinematics)", *timeit(lambda: robot.update(q, dq), ticks)),
         (
@@ -273,15 +273,16 @@ def _tick_fn(ctrl: Controller, obs: Obstacles, every: int = 1) -> Callable[[], N
     return tick
 
 
-def _kernel_fn(ctrl: Controller) -> Callable[[], object]:
-    """The fused tick's compiled call alone, on the controller's arena after one tick (the DMP not stepped)."""
+def _kernel_fn(ctrl: Controller, obs: Obstacles) -> Callable[[], object]:
+    """The fused tick's compiled call alone, on the controller's arena after one tick that sees ``obs`` (the DMP not
+    stepped)."""
     from pliant.control._fused import fused_tick_packed
 
     fused = ctrl._fused
     assert fused is not None
     q, dq = Q_START.copy(), np.full(7, 0.05)
-    ctrl.step(RobotState(1e-3, q, dq))
-    M, g = ctrl.robot.mass_and_gravity(q)
+    ctrl.step(RobotState(max(ctrl.safety.last_t, 0.0) + 1e-3, q, dq), obs)
+    M, g = ctrl.robot.mass_and_gravity_in_place(q)
     dmp, z = ctrl.dmp, np.zeros(3)
     args = (
         q, dq, M, g, fused._arena, fused._table, fused._prev, fused._scratch, fused._rows, dmp._st, dmp._cfg,

@@ -286,6 +286,24 @@ def test_reused_outputs_are_one_record_that_holds_each_ticks_values(robot, movin
     assert len(fused_records) == 1 and reuse._fused is not None and reuse._fused.ticks > 190
 
 
+def test_kept_records_and_a_hold_keep_their_gravity_when_pinocchio_runs_again(robot):
+    """The fused tick reads M and g from Pinocchio's own buffers (no copies): a kept record's g, and the gravity a
+    hold compensates (the last good configuration's, §7.4), must not change when Pinocchio or the tick runs again."""
+    ctrl = Controller(robot, VirtualDMP.learn(_demo(robot, Q_START)))
+    ctrl.reset(RobotState(0.0, Q_START.copy(), np.zeros(7)))
+    assert ctrl._fused is not None
+    q1, q2 = Q_START + 0.2, Q_START - 0.1
+    g0, g1 = robot.mass_and_gravity(Q_START)[1], robot.mass_and_gravity(q1)[1]
+    first = ctrl.step(RobotState(1e-3, Q_START.copy(), np.zeros(7)))
+    ctrl.step(RobotState(2e-3, q1, np.zeros(7)))
+    robot.mass_and_gravity_in_place(Q_START - 0.3)  # another pass on the same buffers
+    held = ctrl.step(None)  # a lost packet: the hold compensates g of q1
+    ctrl.step(RobotState(4e-3, q2, np.zeros(7)))  # the next fused tick writes its buffer anew
+    assert held.flags & SafetyFlag.PACKET_LOST and not held.faulted and ctrl._fused.ticks == 3
+    np.testing.assert_array_equal(first.tau_gravity, g0)
+    np.testing.assert_array_equal(held.tau_gravity, g1)
+
+
 def test_a_copied_controller_gets_its_own_arena_and_goes_on_as_the_original(robot):
     """A deep copy mid-run builds its own arena from the copied state (the stages' state views it, not the
     original's), and the copy and the original agree tick for tick afterwards."""

@@ -98,6 +98,31 @@ def test_mass_matrix_contains_armature_and_is_spd(robot, random_configs):
         np.testing.assert_allclose(M - bare.update(q, np.zeros(7)).M, 0.1 * np.eye(7), atol=1e-12)
 
 
+def test_in_place_pass_equals_the_copying_one_bit_for_bit(robot, random_configs):
+    for q in random_configs[:20]:
+        M_copy, g_copy = robot.mass_and_gravity(q)
+        M, g = robot.mass_and_gravity_in_place(q)
+        assert M.flags.c_contiguous and np.array_equal(M, M.T)  # both triangles filled, exactly symmetric
+        np.testing.assert_array_equal(M, M_copy)
+        np.testing.assert_array_equal(g, g_copy)
+
+
+def test_a_copied_model_makes_views_of_its_own_buffers(robot, random_configs):
+    import copy
+    import pickle
+
+    q0, q1 = random_configs[0], random_configs[1]
+    M0, g0 = (a.copy() for a in robot.mass_and_gravity_in_place(q0))
+    for twin in (copy.deepcopy(robot), pickle.loads(pickle.dumps(robot))):
+        M1, g1 = twin.mass_and_gravity_in_place(q1)
+        np.testing.assert_array_equal(M1, robot.mass_and_gravity(q1)[0])  # the copy's own pass, not a stale array
+        np.testing.assert_array_equal(g1, robot.mass_and_gravity(q1)[1])
+        M, g = robot.mass_and_gravity_in_place(q0)
+        np.testing.assert_array_equal(M, M0)  # the original's views still read the original's buffers
+        np.testing.assert_array_equal(g, g0)
+        assert not np.shares_memory(M, M1)
+
+
 def test_nonlinear_effects_on_request(robot):
     q, dq = Q_START, np.full(7, 0.3)
     assert robot.update(q, dq).nle is None

@@ -17,6 +17,7 @@ import math
 import numpy as np
 from numba import njit
 
+from pliant._numba_views import view2d, view3d
 from pliant.avoidance._kernels import avoidance_kernel
 from pliant.control._kernels import (
     joint_limit_torque,
@@ -46,7 +47,7 @@ def layout(n: int) -> dict[str, tuple[int, int]]:
     """(start, stop) of each vector output in the buffer for n joints."""
     sizes = (
         ("tau_cmd", n), ("tau_task", n), ("tau_null", n), ("e", 6), ("p", 3), ("Q", 4), ("de_p", 3),
-        ("ref", REF_WIDTH), ("tau_sum", n),
+        ("ref", REF_WIDTH), ("tau_sum", n), ("g", n),
     )  # fmt: skip
     out, at = {}, N_SCALARS
     for name, size in sizes:
@@ -61,7 +62,8 @@ def fused_tick(q, dq, M, g, chain, kin, avoid, obstacles, impedance, null, limit
 
     Args (plain tuples):
         q, dq: Measured joint positions [rad] and velocities [rad/s], finite, (n,).
-        M, g: Joint-space inertia [kg m²] (n, n) and gravity torque [Nm] (n,) of this configuration (Pinocchio).
+        M, g: Joint-space inertia [kg m²] (n, n) and gravity torque [Nm] (n,) of this configuration (Pinocchio's
+            own buffers: read, and ``g`` copied to ``out``, before anything else can change them).
         chain: (place_R, place_p, flange, cap_link, cap_a, cap_b, flange_rotation, turned): the constants of
             :func:`chain_kinematics` and the flange frame's rotation in the last link (used when ``turned``).
         kin: (origins, R, J, A, B, J_A, J_B, R_links, Q_raw) kinematics buffers, overwritten.
@@ -80,6 +82,7 @@ def fused_tick(q, dq, M, g, chain, kin, avoid, obstacles, impedance, null, limit
     at = N_SCALARS + 3 * n
     lay_e, lay_p, lay_q, lay_dep, lay_ref = at, at + 6, at + 9, at + 13, at + 16
     lay_sum = lay_ref + REF_WIDTH
+    lay_g = lay_sum + n
     tau_cmd = out[lay_tc : lay_tc + n]
     tau_task = out[lay_tt : lay_tt + n]
     tau_null = out[lay_tn : lay_tn + n]
@@ -89,6 +92,8 @@ def fused_tick(q, dq, M, g, chain, kin, avoid, obstacles, impedance, null, limit
     de_p = out[lay_dep : lay_dep + 3]
     ref = out[lay_ref : lay_ref + REF_WIDTH]
     tau_sum = out[lay_sum : lay_sum + n]
+    for k in range(n):  # the tick's gravity torque, kept with its outputs (``g`` may be Pinocchio's own buffer)
+        out[lay_g + k] = g[k]
     place_R, place_p, flange, cap_link, cap_a, cap_b, flange_rotation, turned = chain
     origins, R_raw, J, A, B, J_A, J_B, R_links, R = kin
     # 1. Kinematics (RobotModel.update).
@@ -206,13 +211,13 @@ def _v1(arena, table, k):
 @njit(cache=True, inline="always")
 def _v2(arena, table, k):
     s, a, b = table[4 * k], table[4 * k + 1], table[4 * k + 2]
-    return arena[s : s + a * b].reshape((a, b))
+    return view2d(arena[s:], a, b)
 
 
 @njit(cache=True, inline="always")
 def _v3(arena, table, k):
     s, a, b, c = table[4 * k], table[4 * k + 1], table[4 * k + 2], table[4 * k + 3]
-    return arena[s : s + a * b * c].reshape((a, b, c))
+    return view3d(arena[s:], a, b, c)
 
 
 @njit(cache=True)
@@ -242,7 +247,7 @@ def fused_tick_packed(q, dq, M, g, arena, table, prev, scratch, obstacles, st, c
     work = (
         prev, _v2(arena, table, E_ACC), _v1(arena, table, E_COLUMN_WEIGHT), _v1(arena, table, E_DM_DQ),
         _v1(arena, table, E_DQ_OBS), _v1(arena, table, E_V_OBS), _v1(arena, table, E_CAPSULE_MIN),
-        empty.reshape((0, 0)), empty.reshape((0, 0, 0)), _v2(arena, table, E_BOUNDS), scratch,
+        view2d(empty, 0, 0), view3d(empty, 0, 0, 0), _v2(arena, table, E_BOUNDS), scratch,
     )  # fmt: skip
     avoid = (sc[SC_USE_AVOID] != 0.0, _v1(arena, table, E_RADIUS), _v1(arena, table, E_WEIGHT), params, work)
     impedance = (

@@ -373,6 +373,8 @@ class Controller(ObstacleIntake, TaskSequence):
             self._g_hold = self.robot.update(measured.q, measured.dq).g
         elif self._g_hold is None:
             self._g_hold = np.zeros(self.robot.dof)
+        else:  # the last good tick's g: its own array (the fused tick's is a slice of the buffer the next tick writes)
+            self._g_hold = self._g_hold.copy()
         shaped = self.safety.hold(self._g_hold, measured.dq if measured is not None else None)
         return ControlOutput(
             verdict.t, shaped.tau, _frozen(self._g_hold.view()), self._zero_out, self._zero_out, self._nan3,

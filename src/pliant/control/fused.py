@@ -2,11 +2,11 @@
 
 :class:`FusedTick` owns the argument tuples of :func:`pliant.control._fused.fused_tick`, built once from the
 controller's stages (model constants, avoidance field, impedance law, nullspace, soft limits, safety layer). A tick
-is one Pinocchio pass (M, g: :meth:`RobotModel.mass_and_gravity`) and one numba call; the controller's Python part
-is what needs Python: the state check, the observation's acceptance and ageing (or the estimator), a moving goal's
-callable, the task sequence and the faults. The staged path (each stage its own call) stays as the readable
-reference; :func:`unsupported` says which configurations the fused call does not cover (the controller runs those
-staged). Tests hold the two paths together.
+is one Pinocchio pass (M, g: :meth:`RobotModel.mass_and_gravity_in_place`) and one numba call; the controller's
+Python part is what needs Python: the state check, the observation's acceptance and ageing (or the estimator), a
+moving goal's callable, the task sequence and the faults. The staged path (each stage its own call) stays as the
+readable reference; :func:`unsupported` says which configurations the fused call does not cover (the controller runs
+those staged). Tests hold the two paths together.
 """
 
 from __future__ import annotations
@@ -98,6 +98,7 @@ class FusedTick:
         a, b = self._views["tau_cmd"]
         self._tau_cmd_rw = self._out[a:b]  # the safety layer's rate-limit reference (kernels take writable arrays)
         self._tau_sum = self._out[slice(*self._views["tau_sum"])]
+        self._g = self._out[slice(*self._views["g"])]  # the tick's g (the hold's gravity: kernels take it writable)
         self._records = self._records_of(self._out.view())
         w = self._field._work
         self._work = (w.dm_dq, w.dq_obs, w.v_obs, w.capsule_min)
@@ -115,13 +116,13 @@ class FusedTick:
 
     def _records_of(self, buf: FloatArray) -> tuple[FloatArray, ...]:
         """Read-only views of ``buf``: tau_cmd, tau_task, tau_null, e_p, e_o, p, Q, de_p, then y, dy, ddy, Q_d, w_d,
-        dw_d of the reference tracked this tick."""
+        dw_d of the reference tracked this tick, then g."""
         buf.flags.writeable = False  # its slices are read-only too
         v = {name: buf[a:b] for name, (a, b) in self._views.items()}
         e, r = v["e"], v["ref"]
         return (
             v["tau_cmd"], v["tau_task"], v["tau_null"], e[:3], e[3:], v["p"], v["Q"], v["de_p"],
-            r[0:3], r[3:6], r[6:9], r[9:13], r[13:16], r[16:19],
+            r[0:3], r[3:6], r[6:9], r[9:13], r[13:16], r[16:19], v["g"],
         )  # fmt: skip
 
     def _prepare(self, obstacles: Obstacles) -> None:
@@ -171,7 +172,7 @@ class FusedTick:
         stepping = not (pause or goal_reason)
         safety = ctrl.safety
         last = safety.last_tau
-        M, g = robot.mass_and_gravity(q)
+        M, g = robot.mass_and_gravity_in_place(q)  # Pinocchio's buffers: the kernel copies g into its outputs
         out = self._out
         try:
             bits = F.fused_tick_packed(
@@ -182,10 +183,10 @@ class FusedTick:
         except Exception as exc:  # numba rejects argument types before it runs anything
             raise Unfused from exc
         ctrl._t_dmp = t
-        ctrl._g_hold = g
+        ctrl._g_hold = self._g
         self.ticks += 1
         records = self._records if self.reuse_outputs else self._records_of(out.copy())
-        tau_cmd, tau_task, tau_null, e_p, e_o, p, Q, de_p, y, dy, ddy, Q_d, w_d, dw_d = records
+        tau_cmd, tau_task, tau_null, e_p, e_o, p, Q, de_p, y, dy, ddy, Q_d, w_d, dw_d, g_out = records
         # Torque shaping's outcome (§7.2).
         if bits & F.TORQUE_NONFINITE:
             shaped = safety.limit(self._tau_sum.copy())  # latches and shapes the hold, as the staged path
@@ -214,8 +215,6 @@ class FusedTick:
             v_obs = self._field._work.v_obs
             flags |= ctrl._advance(t, p, e_w, de_w, v_obs, goal, goal_p, dgoal_p, e_tau, dt)
         column = int(out.item(F.S_COLUMN))
-        g_out = _readonly(g.view())  # g itself stays writable: the hold's kernels take it (a read-only array would
-        # be a new numba signature, compiled mid-run)
         reused = self._reused
         if self.reuse_outputs and reused is not None:  # the records of the last tick, their fields written anew
             output, ref = reused

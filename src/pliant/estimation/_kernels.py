@@ -25,6 +25,8 @@ import math
 
 from numba import njit
 
+from pliant._numba_views import view2d, view3d
+
 #: Number of columns of a state row.
 STATE_COLS = 11
 
@@ -42,8 +44,8 @@ def layout(ws, p, r, s):
     a = p * STATE_COLS
     b = a + 6 * p
     c = b + r + s
-    state = ws[:a].reshape((p, STATE_COLS))
-    pv = ws[a:b].reshape((2, p, 3))
+    state = view2d(ws, p, STATE_COLS)
+    pv = view3d(ws[a:], 2, p, 3)
     return state, pv, ws[b : b + r], ws[b + r : c], ws[c : c + s], ws[c + s : c + s + r]
 
 

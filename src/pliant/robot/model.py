@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -65,6 +66,8 @@ class RobotModel:
         self.armature = arm
         self.pin_model.armature = arm
         self.pin_data = self.pin_model.createData()
+        self._dynamics_of: Any = None  # the Pinocchio data whose buffers _dynamics_views are
+        self._dynamics_views: tuple[FloatArray, FloatArray] = (np.zeros((n, n)), np.zeros(n))
         self.dof = n
         self.flange_frame_id = self.pin_model.getFrameId(self.description.flange_frame)
         rot = self.description.flange_rotation
@@ -174,6 +177,28 @@ class RobotModel:
         return pin.crba(self.pin_model, self.pin_data, q).copy(), pin.computeGeneralizedGravity(
             self.pin_model, self.pin_data, q
         ).copy()
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Copies and pickles leave the views of Pinocchio's buffers behind (a copy would be an array of its own):
+        the copy's first :meth:`mass_and_gravity_in_place` makes them anew."""
+        state = self.__dict__.copy()
+        state["_dynamics_of"] = None
+        return state
+
+    def mass_and_gravity_in_place(self, q: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """:meth:`mass_and_gravity` without the copies: ``M(q)`` and ``g(q)`` as views of Pinocchio's buffers.
+
+        Both are overwritten by the model's next Pinocchio pass (this method, :meth:`update`, ...): read them at
+        once. ``M`` is the transposed view of Pinocchio's column-major matrix, C-ordered (M is symmetric, and
+        Pinocchio's CRBA fills both triangles). ``q``: finite (n,) float64.
+        """
+        model, data = self.pin_model, self.pin_data
+        pin.crba(model, data, q)
+        pin.computeGeneralizedGravity(model, data, q)
+        if data is not self._dynamics_of:  # views of this data's buffers (a copied model has its own data)
+            self._dynamics_views = (data.M.T, data.g)
+            self._dynamics_of = data
+        return self._dynamics_views
 
     def _raise_bad_state(self, q: FloatArray, dq: FloatArray) -> None:
         n = self.dof
