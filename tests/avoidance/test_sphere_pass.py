@@ -15,8 +15,9 @@ import numpy as np
 import pytest
 from avoidance_chain import RandomChain
 
-from pliant.avoidance._kernels import KernelStats, avoidance_kernel
+from pliant.avoidance._kernels import avoidance_kernel
 from pliant.avoidance._sphere_pass import MAX_COORDINATE, MIN_SPHERES
+from pliant.avoidance._structures import KernelStats
 from pliant.avoidance.params import AvoidanceParams
 from pliant.avoidance.signal import AvoidanceField
 from pliant.geometry.obstacles import Obstacles

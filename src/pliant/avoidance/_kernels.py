@@ -7,9 +7,9 @@ normal, and accumulates ``S' = Σ (w_i/W_j)(1/d̃_ij - 1/ρ)`` and ``G = Σ (w_i
 The same coefficients chain each pair's ``∂d_ij/∂t = -nᵀ v_Q`` (the obstacle witness point's velocity) into the
 metric's explicit time rate ``∂m/∂t`` (the velocity-aware barrier, docs/algorithm.md §6.9).
 
-The kernel takes four named structures (:class:`CapsuleSet`, :class:`ObstacleRows`, :class:`KernelParams`,
-:class:`Workspace`); the last two are allocated once by ``AvoidanceField`` and reused every tick, so a tick
-allocates nothing. They cross into numba as *plain* tuples in field order (``tuple(structure)``): numba types a
+The kernel takes four named structures (:mod:`pliant.avoidance._structures`: ``CapsuleSet``, ``ObstacleRows``,
+``KernelParams``, ``Workspace``); the last two are allocated once by ``AvoidanceField`` and reused every tick, so
+a tick allocates nothing. They cross into numba as *plain* tuples in field order (``tuple(structure)``): numba types a
 plain tuple of arrays in C, a ``NamedTuple`` instance in Python (~7 µs per call for these four, more than the
 whole kernel with a few obstacles). Inside the kernel they are rebuilt as the named tuples (free).
 
@@ -26,154 +26,27 @@ raw row order.
 from __future__ import annotations
 
 import math
-from typing import NamedTuple
 
-import numpy as np
 from numba import njit
-from numpy.typing import NDArray
 
-from pliant._types import FloatArray
+from pliant.avoidance._box_rows import _box_pair, _box_row_ok
 from pliant.avoidance._sphere_pass import MIN_SPHERES, accumulate_weights, pack_spheres, sphere_pass
+from pliant.avoidance._structures import (
+    BOX_VELOCITY,
+    CapsuleSet,
+    KernelParams,
+    ObstacleRows,
+    Workspace,
+)
 from pliant.avoidance.law import apply_law
 from pliant.avoidance.metric import pair_term
-from pliant.geometry.box import segment_box_witness
 from pliant.geometry.distances import capsule_plane_witness
-from pliant.geometry.obstacles import ROTATION_TOLERANCE
 from pliant.geometry.segment import NORMAL_EPS, fallback_normal, point_segment_t, segment_segment_st
 
 #: LLVM fast-math flags without 'nnan'/'ninf', which would let it delete the isfinite row checks.
 _FASTMATH = {"nsz", "arcp", "contract", "afn", "reassoc"}
 #: Kinds of obstacle row inside the kernel (self-collision pairs are capsules).
 _SPHERE, _PLANE, _CAPSULE, _BOX = 0, 1, 2, 3
-
-
-class CapsuleSet(NamedTuple):
-    """The robot this tick, from ``Kinematics`` (C capsules, n joints).
-
-    Attributes:
-        A: Capsule first endpoints [m], (C, 3).
-        B: Capsule second endpoints [m], (C, 3).
-        J_A: Linear Jacobians of A [m/rad], (C, 3, n).
-        J_B: Linear Jacobians of B [m/rad], (C, 3, n).
-        radius: Capsule radii [m], (C,).
-        weight: Weights w_i of eq. (12), (C,).
-        J: Flange Jacobian, rows [v; ω], (6, n).
-    """
-
-    A: FloatArray
-    B: FloatArray
-    J_A: FloatArray
-    J_B: FloatArray
-    radius: FloatArray
-    weight: FloatArray
-    J: FloatArray
-
-
-class ObstacleRows(NamedTuple):
-    """The obstacle arrays of ``Obstacles`` as given (rows may be invalid; the kernel skips and counts them); the
-    four box arrays packed as ``box_rows`` (M, 18), see :data:`BOX_WIDTH`. Velocities [m/s] feed ∂m/∂t."""
-
-    sphere_centers: FloatArray
-    sphere_radii: FloatArray
-    sphere_velocities: FloatArray
-    plane_points: FloatArray
-    plane_normals: FloatArray
-    plane_influence: FloatArray
-    capsule_A: FloatArray
-    capsule_B: FloatArray
-    capsule_radii: FloatArray
-    capsule_velocities_A: FloatArray
-    capsule_velocities_B: FloatArray
-    box_rows: FloatArray
-
-
-#: Columns of ``ObstacleRows.box_rows``: centre [m], world-from-box rotation (row-major), half extents [m], centre
-#: velocity [m/s]. One array instead of four because each array argument costs ~0.15 µs of the call, also when it
-#: has no rows.
-BOX_CENTER, BOX_ROTATION, BOX_HALF, BOX_VELOCITY, BOX_WIDTH = 0, 3, 12, 15, 18
-
-
-class KernelParams(NamedTuple):
-    """What stays fixed between ticks (``AvoidanceParams`` and the robot's limits), built once.
-
-    Attributes:
-        rho: ρ [m]. d_min: floor of d' [m]. kappa: κ of eq. (14). lambda_c: λ_c of law A [m/rad].
-        influence: Influence distance of spheres and capsules [m] (also the NaN plane influence).
-        box_influence: Influence distance of oriented boxes [m].
-        beta: Soft saturation steepness [1/m]. law: 0 (B'), 1 (A), 2 (L). slots: obstacle slots N (float).
-        soft: Soft saturation. max_task_speed: Bound on ``‖v_obs,P‖`` [m/s] (inf: none).
-        velocity_bound: ``velocity_fraction * limit`` [rad/s], (n,).
-        self_pairs: Self-collision pairs ``(a, b, column)`` (0-based capsules, self column), int64 (P, 3).
-        velocity_aware: Add the velocity-aware compensation to the law (docs/algorithm.md §6.9).
-        velocity_gain: γ of the class-K function ``α(m) = γ m`` [1/s].
-        velocity_lambda: λ_v, the compensation divides by ``max(‖q̇_c‖², λ_v²)`` [m/rad].
-    """
-
-    rho: float
-    d_min: float
-    kappa: float
-    lambda_c: float
-    influence: float
-    box_influence: float
-    beta: float
-    law: int
-    slots: float
-    soft: bool
-    max_task_speed: float
-    velocity_bound: FloatArray
-    self_pairs: NDArray[np.int64]
-    velocity_aware: bool
-    velocity_gain: float
-    velocity_lambda: float
-
-
-class Workspace(NamedTuple):
-    """Buffers the kernel writes (the outputs and its scratch), allocated once and reused.
-
-    Attributes:
-        prev_normals: Last normal of each pair inside the influence zone, for the coincident-point fallback,
-            (columns, C, 3) (column-major, so that the loop over a column's capsules reads it in order).
-        acc: Scratch: ``Σ coef (1-t) n`` (row 2i) and ``Σ coef t n`` (row 2i+1) per capsule, (2C, 3).
-        column_weight: Scratch: ``W_j`` of each self-collision column, (self columns,).
-        dm_dq: Output q̇_c = (∂m/∂q)ᵀ [m/rad], (n,).
-        dq_obs: Output q̇_obs of eq. (14) [rad/s], (n,).
-        v_obs: Output ``J q̇_obs`` [m/s; rad/s], (6,).
-        capsule_min: Output true minimum distance per capsule [m], (C,).
-        distance: Pair table d_ij [m], (C, columns), or (0, 0) to skip the table.
-        gradient: Pair table ∂d_ij/∂q [m/rad], (C, columns, n), or (0, 0, 0).
-        bounds: Scratch: each capsule's axis midpoint [m], half length [m] and squared axis length [m²], (C, 5), for
-            the cheap pass that skips a sphere no nearer than the influence distance and the capsule's minimum.
-        sphere_scratch: Scratch of the data-parallel sphere pass (``_sphere_pass``), (rows, spheres), or with no
-            columns below ``MIN_SPHERES`` spheres.
-    """
-
-    prev_normals: FloatArray
-    acc: FloatArray
-    column_weight: FloatArray
-    dm_dq: FloatArray
-    dq_obs: FloatArray
-    v_obs: FloatArray
-    capsule_min: FloatArray
-    distance: FloatArray
-    gradient: FloatArray
-    bounds: FloatArray
-    sphere_scratch: FloatArray
-
-
-class KernelStats(NamedTuple):
-    """The scalars :func:`avoidance_kernel` returns (as a plain tuple, in this order)."""
-
-    m: float
-    d_min: float
-    best_capsule: int
-    best_column: int
-    denominator: float
-    saturated: bool
-    contact: bool
-    dropped: int
-    n_valid: int
-    n_eff: float
-    dm_dt: float
 
 
 @njit(cache=True)
@@ -189,66 +62,6 @@ def _add_grad(out, JA, JB, c, t, nx, ny, nz, coef):  # pragma: no cover - jitted
 @njit(cache=True)
 def _finite3(a, j):  # pragma: no cover - jitted
     return math.isfinite(a[j, 0]) and math.isfinite(a[j, 1]) and math.isfinite(a[j, 2])
-
-
-@njit(cache=True)
-def pack_boxes(centers, rotations, half_extents, velocities, out):  # pragma: no cover - jitted
-    """Write ``ObstacleRows.box_rows`` (M, 18) from the four ``Obstacles`` box arrays (the caller checks shapes)."""
-    for j in range(out.shape[0]):
-        for k in range(3):
-            out[j, BOX_CENTER + k] = centers[j, k]
-            out[j, BOX_HALF + k] = half_extents[j, k]
-            out[j, BOX_VELOCITY + k] = velocities[j, k]
-            for m in range(3):
-                out[j, BOX_ROTATION + 3 * k + m] = rotations[j, k, m]
-
-
-@njit(cache=True, inline="always")
-def _rot(bx, j, a, b):  # pragma: no cover - jitted
-    return bx[j, 3 + 3 * a + b]
-
-
-@njit(cache=True)
-def _box_row_ok(bx, j):  # pragma: no cover - jitted
-    """``Obstacles.sanitized``'s test of box row j: finite (velocity included), half extents >= 0, ``R^T R = I`` to
-    ``ROTATION_TOLERANCE`` and ``det R > 0``."""
-    for k in range(BOX_WIDTH):
-        if not math.isfinite(bx[j, k]):
-            return False
-    if bx[j, BOX_HALF] < 0.0 or bx[j, BOX_HALF + 1] < 0.0 or bx[j, BOX_HALF + 2] < 0.0:
-        return False
-    for a in range(3):
-        for b in range(3):
-            g = _rot(bx, j, 0, a) * _rot(bx, j, 0, b) + _rot(bx, j, 1, a) * _rot(bx, j, 1, b)
-            g += _rot(bx, j, 2, a) * _rot(bx, j, 2, b)
-            if abs(g - (1.0 if a == b else 0.0)) > ROTATION_TOLERANCE:
-                return False
-    r0 = _rot(bx, j, 0, 0) * (_rot(bx, j, 1, 1) * _rot(bx, j, 2, 2) - _rot(bx, j, 1, 2) * _rot(bx, j, 2, 1))
-    r1 = _rot(bx, j, 0, 1) * (_rot(bx, j, 1, 0) * _rot(bx, j, 2, 2) - _rot(bx, j, 1, 2) * _rot(bx, j, 2, 0))
-    r2 = _rot(bx, j, 0, 2) * (_rot(bx, j, 1, 0) * _rot(bx, j, 2, 1) - _rot(bx, j, 1, 1) * _rot(bx, j, 2, 0))
-    return r0 - r1 + r2 > 0.0
-
-
-@njit(cache=True)
-def _box_pair(A, B, i, bx, j):  # pragma: no cover - jitted
-    """Capsule axis i against box row j: ``(t, sdf of the axis point [m], world normal)`` (docs/algorithm.md §6.1).
-
-    The axis goes to the box frame (``x_box = Rᵀ (x - c)``), :func:`segment_box_witness` finds its exact
-    minimum there, and the normal comes back as ``R n_box``: ``∇_P sdf`` at the witness, so ``∂d/∂q = nᵀ J_P``
-    as for a sphere (the box does not move with q).
-    """
-    dx, dy, dz = A[i, 0] - bx[j, 0], A[i, 1] - bx[j, 1], A[i, 2] - bx[j, 2]
-    ex, ey, ez = B[i, 0] - A[i, 0], B[i, 1] - A[i, 1], B[i, 2] - A[i, 2]
-    r00, r01, r02 = bx[j, 3], bx[j, 4], bx[j, 5]
-    r10, r11, r12 = bx[j, 6], bx[j, 7], bx[j, 8]
-    r20, r21, r22 = bx[j, 9], bx[j, 10], bx[j, 11]
-    ax, ay, az = r00 * dx + r10 * dy + r20 * dz, r01 * dx + r11 * dy + r21 * dz, r02 * dx + r12 * dy + r22 * dz
-    ux, uy, uz = r00 * ex + r10 * ey + r20 * ez, r01 * ex + r11 * ey + r21 * ez, r02 * ex + r12 * ey + r22 * ez
-    t, f, lx, ly, lz = segment_box_witness(ax, ay, az, ux, uy, uz, bx[j, 12], bx[j, 13], bx[j, 14])
-    nx = r00 * lx + r01 * ly + r02 * lz
-    ny = r10 * lx + r11 * ly + r12 * lz
-    nz = r20 * lx + r21 * ly + r22 * lz
-    return t, f, nx, ny, nz
 
 
 @njit(cache=True, fastmath=_FASTMATH)

@@ -11,8 +11,10 @@ from numpy.typing import ArrayLike
 
 from pliant._types import FloatArray
 from pliant._validate import as_array
-from pliant.avoidance._kernels import BOX_WIDTH, KernelParams, Workspace, avoidance_kernel, pack_boxes
+from pliant.avoidance._box_rows import pack_boxes
+from pliant.avoidance._kernels import avoidance_kernel
 from pliant.avoidance._sphere_pass import MIN_SPHERES, new_scratch
+from pliant.avoidance._structures import BOX_WIDTH, KernelParams, Workspace
 from pliant.avoidance.params import DEFAULT_SELF_PAIRS, AvoidanceParams
 from pliant.errors import ConfigError, ShapeError
 from pliant.geometry.obstacles import Obstacles

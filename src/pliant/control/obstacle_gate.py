@@ -18,7 +18,8 @@ from pliant.body.flags import SafetyFlag
 from pliant.control._kernels import observation_check
 from pliant.control.params import SafetyParams
 from pliant.estimation._kernels import inflate_sizes
-from pliant.estimation.estimator import EstimatedObstacles, ObstacleEstimator
+from pliant.estimation.estimate import EstimatedObstacles
+from pliant.estimation.estimator import ObstacleEstimator
 from pliant.geometry.obstacles import Obstacles
 
 #: The flag values as plain ints: IntFlag arithmetic costs ~1 us per operation, several times per tick.

@@ -16,8 +16,6 @@ later than the last one is ignored and counted.
 from __future__ import annotations
 
 import math
-from itertools import count
-from typing import TypeAlias
 
 import numpy as np
 
@@ -30,77 +28,17 @@ from pliant.estimation._kernels import (
     predict_points,
     update_points,
     update_same_tracks,
-    valid_rows,
     workspace_size,
 )
+from pliant.estimation.estimate import EstimatedObstacles
+from pliant.estimation.frame import read_frame, track_slots
 from pliant.estimation.params import EstimatorParams
 from pliant.geometry.obstacles import ROTATION_TOLERANCE, Obstacles
 
-#: Versions of the output layout, unique over every estimator (a consumer caching views compares them).
-_VERSIONS = count(1)
 _KINDS = ("sphere", "capsule", "box")
 _NO_ROT = np.zeros((0, 3, 3))
 _NO_IDS = np.zeros(0, dtype=np.int64)  # a kind without ids in the fast path (its by-row bit is set)
 _set = object.__setattr__
-#: One shape kind of a frame: ids, point blocks, sizes (rows, width), rotations (boxes) and the valid-row mask.
-_Kind: TypeAlias = tuple[IntArray, list[FloatArray], FloatArray, FloatArray | None, BoolArray]
-
-
-class EstimatedObstacles:
-    """The obstacles predicted to one time, with their uncertainty (reused: :meth:`ObstacleEstimator.predict`
-    overwrites the arrays every tick; a new object and a new ``version`` come only when the track set changes).
-
-    Attributes:
-        obstacles: Positions and velocities predicted to ``t`` [m, m/s], radii, box rotations and half extents and
-            planes of the latest frames (not inflated), the track ids; ``timestamp`` is ``t``.
-        row_sigma: Predicted position std [m] per row, spheres then capsules then boxes, shape (N + K + M,):
-            ``sqrt`` of the per-axis position variance; a capsule's is the larger of its endpoints'.
-        sphere_sigma, capsule_sigma, box_sigma: Views of ``row_sigma`` per shape kind [m].
-        sizes: Radii and half extents packed (sphere radii (N), capsule radii (K), box half extents (3M)) [m]; the
-            radius arrays of ``obstacles`` are views of it.
-        inflated: ``sizes`` grown by the uncertainty, laid out as ``sizes`` [m]: written by
-            :meth:`ObstacleEstimator.predict_inflated` and by the safety layer's inflation (whose output views it).
-        size_row: Row of ``row_sigma`` that each entry of ``sizes`` belongs to, shape (N + K + 3M,).
-        t: Time the arrays are predicted to [s] (NaN before the first :meth:`ObstacleEstimator.predict`).
-        measured: Time stamp of the newest frame the estimator took [s]; ``None`` before the first one.
-        version: Changes whenever the arrays are reallocated (tracks opened or deleted, planes changed).
-    """
-
-    __slots__ = (
-        "box_sigma",
-        "capsule_sigma",
-        "inflated",
-        "measured",
-        "obstacles",
-        "row_sigma",
-        "size_row",
-        "sizes",
-        "sphere_sigma",
-        "t",
-        "version",
-    )
-
-    def __init__(
-        self,
-        obstacles: Obstacles,
-        row_sigma: FloatArray,
-        sizes: FloatArray,
-        size_row: IntArray,
-        n: int,
-        k: int,
-        inflated: FloatArray | None = None,
-    ) -> None:
-        self.obstacles = obstacles
-        self.row_sigma = row_sigma
-        self.sphere_sigma = row_sigma[:n]
-        self.capsule_sigma = row_sigma[n : n + k]
-        self.box_sigma = row_sigma[n + k :]
-        self.sizes = sizes
-        self.inflated = np.zeros_like(sizes) if inflated is None else inflated
-        self.size_row = size_row
-        self.t = math.nan
-        self.measured: float | None = None
-        self.version = next(_VERSIONS)
 
 
 class ObstacleEstimator:
@@ -271,7 +209,7 @@ class ObstacleEstimator:
         stamp = float(stamp)
         if self.fast_path and self._update_same_tracks(obs, stamp):
             return True
-        frames = self._read(obs)  # everything that can raise happens before the state changes
+        frames = read_frame(obs)  # everything that can raise happens before the state changes
         self._last_stamp = stamp
         prm = self.params
         n, k, _m = self._nkm
@@ -310,7 +248,7 @@ class ObstacleEstimator:
                 new_rows.append((ids[:0], [pts[:0] for pts in points], size[:0], None if rot is None else rot[:0]))
                 keep.append(np.ones(nk, dtype=bool))
                 continue
-            slots = self._slots(known, ids, self._identity[j] and raw_ids[j] is None)
+            slots = track_slots(known, ids, self._identity[j] and raw_ids[j] is None)
             good = valid & (slots >= 0)
             gs, rows = slots[good], np.flatnonzero(good)
             for block, pts in zip(offsets[j], points, strict=True):
@@ -372,49 +310,6 @@ class ObstacleEstimator:
             self._rebuild(keep, none, stamp, self._r2, self._v02)
         self._est.measured = stamp
         return True
-
-    @staticmethod
-    def _slots(known: IntArray, ids: IntArray, by_row: bool) -> IntArray:
-        """Track slot of each frame row (-1: a new id); ``by_row``: the tracks are rows 0.. and so are the frame's."""
-        if ids.shape == known.shape and (by_row or np.array_equal(ids, known)):
-            return np.arange(ids.shape[0])
-        index = {int(i): s for s, i in enumerate(known)}
-        return np.array([index.get(int(i), -1) for i in ids], dtype=np.int64)
-
-    @staticmethod
-    def _read(obs: Obstacles) -> list[_Kind]:
-        """Per kind: (ids, point blocks, sizes (rows, width), rotations or None, valid-row mask), as float64."""
-        out: list[_Kind] = []
-        sc = np.asarray(obs.sphere_centers, dtype=np.float64).reshape(-1, 3)
-        sr = np.asarray(obs.sphere_radii, dtype=np.float64).reshape(-1, 1)
-        ca = np.asarray(obs.capsule_A, dtype=np.float64).reshape(-1, 3)
-        cb = np.asarray(obs.capsule_B, dtype=np.float64).reshape(-1, 3)
-        cr = np.asarray(obs.capsule_radii, dtype=np.float64).reshape(-1, 1)
-        bc = np.asarray(obs.box_centers, dtype=np.float64).reshape(-1, 3)
-        bh = np.asarray(obs.box_half_extents, dtype=np.float64).reshape(-1, 3)
-        br = np.asarray(obs.box_rotations, dtype=np.float64).reshape(-1, 3, 3)
-        if not (sc.shape[0] == sr.shape[0] and ca.shape[0] == cb.shape[0] == cr.shape[0]):
-            raise ValueError("row counts of the sphere or capsule arrays do not match")
-        if not bc.shape[0] == bh.shape[0] == br.shape[0]:
-            raise ValueError("row counts of the box arrays do not match")
-        for raw, rows, pts, size, rot in (
-            (obs.sphere_ids, sc.shape[0], [sc], sr, None),
-            (obs.capsule_ids, ca.shape[0], [ca, cb], cr, None),
-            (obs.box_ids, bc.shape[0], [bc], bh, br),
-        ):
-            ids = np.arange(rows, dtype=np.int64) if raw is None else np.asarray(raw, dtype=np.int64).reshape(-1)
-            if ids.shape[0] != rows:
-                raise ValueError("an id array does not match its rows")
-            valid: BoolArray = np.empty(rows, dtype=bool)
-            valid_rows(pts[0], pts[-1], size, _NO_ROT if rot is None else rot, ROTATION_TOLERANCE, valid)
-            if raw is not None and rows > 1:  # a repeated id: only its first row is a measurement
-                first = np.unique(ids, return_index=True)[1]
-                if first.shape[0] < rows:
-                    unique = np.zeros(rows, dtype=bool)
-                    unique[first] = True
-                    valid &= unique
-            out.append((ids, pts, size, rot, valid))
-        return out
 
     def _take_planes(self, obs: Obstacles) -> bool:
         """Keep the frame's planes; True when they differ from the ones in force."""
