@@ -200,7 +200,7 @@ class Obstacles:
         k, m = capsule_A.shape[0], box_centers.shape[0]
         # The generated constructor (pliant._records), all fields positionally: about twice per control tick, and
         # ~1.3 us less than 19 object.__setattr__ calls by name.
-        return _make(
+        return obstacles_from_fields(
             sphere_centers, sphere_radii, sphere_velocities, plane_points, plane_normals, plane_influence, capsule_A,
             capsule_B, capsule_radii, timestamp, box_centers,
             _NO_ROWS33 if box_rotations is None else box_rotations,
@@ -341,7 +341,10 @@ class Obstacles:
 
 
 #: ``Obstacles`` from all of its fields, positionally and unchecked (:meth:`Obstacles.trusted`'s order is the fields').
-_make = slot_constructor(Obstacles)
+#: An ``Obstacles`` from all of its fields, positionally and unchecked (:meth:`Obstacles.trusted` without the defaults:
+#: the hot paths of the library's own producers, perception and the tabulated truth, whose arrays are float64 and
+#: consistent).
+obstacles_from_fields = slot_constructor(Obstacles)
 
 
 def _same(kind: str, n: int, **arrays: FloatArray | IntArray | None) -> None:

@@ -32,8 +32,7 @@ from numpy.typing import ArrayLike
 
 from pliant._types import BoolArray, FloatArray, IntArray
 from pliant.errors import ConfigError
-from pliant.geometry.obstacles import Obstacles
-from pliant.geometry.obstacles import _make as _make_obstacles
+from pliant.geometry.obstacles import Obstacles, obstacles_from_fields
 from pliant.perception.sensor_model import OutlierEvent, PerceptionModel
 
 __all__ = ["OutlierEvent", "Perception", "PerceptionModel"]
@@ -418,7 +417,7 @@ class Perception:
             vel, va, vx = self._zero_v
             vb = va
         ids = self._ids
-        return _make_obstacles(
+        return obstacles_from_fields(
             truth.sphere_centers, truth.sphere_radii, vel, truth.plane_points, truth.plane_normals,
             truth.plane_influence, truth.capsule_A, truth.capsule_B, truth.capsule_radii, t, truth.box_centers,
             truth.box_rotations, truth.box_half_extents, va, vb, vx, ids[0], ids[1], ids[2],

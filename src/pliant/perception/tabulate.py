@@ -18,8 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from pliant._types import FloatArray
-from pliant.geometry.obstacles import Obstacles
-from pliant.geometry.obstacles import _make as _make_obstacles
+from pliant.geometry.obstacles import Obstacles, obstacles_from_fields
 from pliant.perception import _kernels as K
 from pliant.perception.motion import Conveyor, Motion, Park, Sinusoid, Static, Waypoints
 
@@ -108,7 +107,7 @@ class TruthTable:
         c0, v0, a0, b0, va0, vb0, bc0, bv0 = self._empty
         r, pp, pn, pi, cr, rot, half = self._fixed
         # all 19 fields, positionally: what Obstacles.trusted makes of these, without its call and defaults
-        return _make_obstacles(
+        return obstacles_from_fields(
             c[k] if c0 is None else c0, r, v[k] if v0 is None else v0, pp, pn, pi, a[k] if a0 is None else a0,
             b[k] if b0 is None else b0, cr, self.time_list[k], bc[k] if bc0 is None else bc0, rot, half,
             va[k] if va0 is None else va0, vb[k] if vb0 is None else vb0, bv[k] if bv0 is None else bv0,
