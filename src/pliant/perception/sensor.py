@@ -1,16 +1,16 @@
 """What the controller sees of the obstacles: a camera or skeleton tracker with its rate, delay, noise and faults.
 
-A :class:`Perception` is called once per control tick with the *true* obstacles. It samples them at the
-sensor rate, adds Gaussian noise to every sphere centre, capsule endpoint and box centre (a box's orientation
-and extents, like every radius, are passed as they are), lets single points jump (skeleton-tracker outliers,
-random or scripted), drops whole frames at random or inside blackout windows, and delivers each kept frame
-when its own delay (``latency`` plus an optional jitter) has passed. Between deliveries the last delivered
+A :class:`Perception` is called once per control tick with the *true* obstacles. It samples them at the sensor rate,
+adds Gaussian noise to every sphere centre, capsule endpoint and box centre (a box's orientation and extents, like
+every radius, are passed as they are), lets single points jump (skeleton-tracker outliers, random or scripted:
+:mod:`pliant.perception.outliers`), drops whole frames at random or inside blackout windows, and delivers each kept
+frame when its own delay (``latency`` plus an optional jitter) has passed. Between deliveries the last delivered
 frame is held, and its ``timestamp`` is the time it was *taken*, so the controller can measure staleness
-(docs/safety.md §3, catalogue #15-17). Undetected rows are removed from every frame; each delivered frame
-carries the truth slot index of its rows as track ids (``sphere_ids``, ``capsule_ids``, ``box_ids``), so a
-consumer (the estimator, :mod:`pliant.estimation`) associates rows with bodies even when rows are missing.
-A camera measures positions: the delivered velocities are zeros unless ``velocities`` asks for the truth.
-Planes (the workbench) are passed through: they are known, not sensed.
+(docs/safety.md §3, catalogue #15-17). Undetected rows are removed from every frame; each delivered frame carries
+the truth slot index of its rows as track ids (``sphere_ids``, ``capsule_ids``, ``box_ids``), so a consumer (the
+estimator, :mod:`pliant.estimation`) associates rows with bodies even when rows are missing. A camera measures
+positions: the delivered velocities are zeros unless ``velocities`` asks for the truth. Planes (the workbench) are
+passed through: they are known, not sensed.
 
 Random streams: noise and dropouts draw from ``default_rng(seed)``, box noise from ``default_rng((seed, 1))``,
 delay jitter from ``(seed, 2)``, outliers from ``(seed, 3)``. A stream is drawn for every frame taken (kept
@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import heapq
 import math
-import re
 from collections import deque
 from collections.abc import Sequence
 from typing import NamedTuple
@@ -33,15 +32,11 @@ from numpy.typing import ArrayLike
 from pliant._types import BoolArray, FloatArray, IntArray
 from pliant.errors import ConfigError
 from pliant.geometry.obstacles import Obstacles, obstacles_from_fields
+from pliant.perception.outliers import EPS_T, OutlierScript
 from pliant.perception.sensor_model import OutlierEvent, PerceptionModel
 
 __all__ = ["OutlierEvent", "Perception", "PerceptionModel"]
 
-# A sample instant k/rate counts as reached when t is within this of it (ticks are float sums of dt).
-_EPS_T = 1e-9
-
-#: The slot form of an outlier event's target: ``"sphere:3"``, ``"capsule:0"``, ``"box:1"`` (shape, truth slot).
-_SLOT = re.compile(r"^(sphere|capsule|box):(\d+)$")
 
 #: Redraws of a jittered delay below zero before the nominal latency is used instead (p(reject) <= 1/2 each).
 _JITTER_TRIES = 64
@@ -130,40 +125,13 @@ class Perception:
         self._det_s_in = detected_spheres
         self._det_c_in = detected_capsules
         self._det_b_in = detected_boxes
-        self._names = {
-            "sphere": tuple(sphere_names) if sphere_names is not None else None,
-            "capsule": tuple(capsule_names) if capsule_names is not None else None,
-            "box": tuple(box_names) if box_names is not None else None,
-        }
-        self._targets = [self._target(target) for _, target, _ in model.outlier_events]
-        if all(v is not None for v in self._names.values()):  # layout known: check the events now
-            sizes = {k: len(v) for k, v in self._names.items() if v is not None}
+        names = {"sphere": sphere_names, "capsule": capsule_names, "box": box_names}
+        self._outliers = OutlierScript(model, names)
+        if all(v is not None for v in names.values()):  # layout known: check the events now
+            sizes = {k: len(v) for k, v in names.items() if v is not None}
             masks = {"sphere": detected_spheres, "capsule": detected_capsules, "box": detected_boxes}
-            self._check_targets(sizes, {k: _mask(masks[k], sizes[k], f"detected_{k}s") for k in sizes})
+            self._outliers.check(sizes, {k: _mask(masks[k], sizes[k], f"detected_{k}s") for k in sizes})
         self.reset()
-
-    def _target(self, target: str) -> tuple[str, int]:
-        """(shape, truth slot) of an outlier event's target (the slot range is checked with the layout)."""
-        slot = _SLOT.match(target)
-        if slot:
-            return slot.group(1), int(slot.group(2))
-        for shape, names in self._names.items():
-            if names is not None and target in names:
-                return shape, names.index(target)
-        known = [n for names in self._names.values() if names for n in names]
-        raise ConfigError(
-            f"outlier_events: expected a target 'sphere:i', 'capsule:i', 'box:i' or one of the names {known}, "
-            f"got {target!r}"
-        )
-
-    def _check_targets(self, sizes: dict[str, int], detected: dict[str, BoolArray]) -> None:
-        for (_, name, _), (shape, slot) in zip(self.model.outlier_events, self._targets, strict=True):
-            if slot >= sizes[shape]:
-                raise ConfigError(
-                    f"outlier_events: expected a {shape} slot below {sizes[shape]} for target {name!r}, got {slot}"
-                )
-            if not detected[shape][slot]:
-                raise ConfigError(f"outlier_events: target {name!r} is undetected: the sensor never sees it")
 
     def reset(self) -> None:
         """Forget every frame and restart the random generators from the seed."""
@@ -173,7 +141,7 @@ class Perception:
         # outliers on changes no other value.
         self._rng_box = np.random.default_rng((seed, 1))
         self._rng_delay = np.random.default_rng((seed, 2))
-        self._rng_out = np.random.default_rng((seed, 3))
+        self._outliers.reset(seed)
         self._last_k = -(2**62)
         self._last_t = -math.inf
         self._queue: deque[_Frame] = deque()  # no jitter: frames in take order are also in arrival order
@@ -186,14 +154,9 @@ class Perception:
         self._all_detected = True
         self._direct_model, self._direct = self.model, _direct(self.model)
         self._n_noise_rows = self._n_box = 0
-        # Scripted events, in time order: (time, perceived rows in the outlier row order, displacement).
-        self._events: deque[tuple[float, tuple[int, ...], FloatArray]] = deque()
-        self._n_out_rows = 0
         self.frames_taken = 0
         self.frames_dropped = 0
         self.frames_late = 0
-        self.outliers = 0
-        self.outlier_events_applied = 0
 
     def _start(self, truth: Obstacles) -> None:
         """Fix the slot layout at the first call: masks, ids, zero velocities, the scripted events' rows."""
@@ -213,24 +176,10 @@ class Perception:
         ns, nc, nb = int(s.sum()), int(c.sum()), int(b.sum())
         self._n_noise_rows, self._n_box = ns + 2 * nc, nb  # the rows each frame draws noise for
         self._zero_v = (np.zeros((ns, 3)), np.zeros((nc, 3)), np.zeros((nb, 3)))
-        self._check_targets(
+        self._outliers.start(
             {"sphere": truth.n_spheres, "capsule": truth.n_capsules, "box": truth.n_boxes},
             {"sphere": s, "capsule": c, "box": b},
         )
-        # Outlier rows: detected sphere centres, capsule endpoints A, then B, then box centres.
-        self._n_out_rows = ns + 2 * nc + nb
-        events = []
-        for (t_ev, _, disp), (shape, slot) in zip(self.model.outlier_events, self._targets, strict=True):
-            if shape == "sphere":
-                rows: tuple[int, ...] = (int(s[:slot].sum()),)
-            elif shape == "capsule":
-                i = int(c[:slot].sum())
-                rows = (ns + i, ns + nc + i)  # a whole capsule: both endpoints
-            else:
-                rows = (ns + 2 * nc + int(b[:slot].sum()),)
-            events.append((t_ev, rows, np.array(disp)))
-        events.sort(key=lambda e: e[0])
-        self._events = deque(events)
 
     def _frame(
         self,
@@ -279,28 +228,6 @@ class Perception:
         d = self.model.latency if delay is None else delay
         return _Frame(t, centers, radii, vel, a, b, cradii, bc, brot, bhalf, va, vb, vx, d)
 
-    def _jumps(self, t: float) -> FloatArray | None:
-        """This frame's outlier displacements (outlier row order), or None when no point jumps."""
-        m = self.model
-        rows = self._n_out_rows
-        jump: FloatArray | None = None
-        if m.outlier_probability > 0.0:
-            # Drawn for every row and frame, so the stream does not depend on which points jump.
-            hit = self._rng_out.random(rows) < m.outlier_probability
-            direction = self._rng_out.standard_normal((rows, 3))
-            if hit.any():
-                norm = np.linalg.norm(direction, axis=1, keepdims=True)
-                unit = np.divide(direction, norm, out=np.zeros_like(direction), where=norm > 0.0)
-                jump = np.where(hit[:, None], m.outlier_magnitude * unit, 0.0)
-                self.outliers += int(hit.sum())
-        while self._events and self._events[0][0] <= t + _EPS_T:
-            _, hit_rows, disp = self._events.popleft()
-            if jump is None:
-                jump = np.zeros((rows, 3))
-            jump[list(hit_rows)] += disp
-            self.outlier_events_applied += 1
-        return jump
-
     def _delay(self) -> float:
         """This frame's delay [s]: N(latency, jitter²) truncated to >= 0 (redrawn); the latency without jitter."""
         m = self.model
@@ -320,7 +247,7 @@ class Perception:
         rows, n_box = self._n_noise_rows, self._n_box  # detected sphere centres + capsule endpoints; boxes
         noise = self._rng.standard_normal((rows, 3)) * m.noise_std if m.noise_std > 0.0 else None
         box_noise = self._rng_box.standard_normal((n_box, 3)) * m.noise_std if m.noise_std > 0.0 and n_box else None
-        jump = self._jumps(t)
+        jump = self._outliers.jumps(t, m)
         delay = self._delay()
         lost = m.dropout > 0.0 and self._rng.random() < m.dropout
         if lost or (m.blackouts and m.in_blackout(t)):
@@ -333,7 +260,7 @@ class Perception:
         due: _Frame | None = None
         if self._held is None and self._queue:
             due = self._queue.popleft()  # the first frame is delivered at once, later ones after the latency
-        deadline = t - self.model.latency + _EPS_T
+        deadline = t - self.model.latency + EPS_T
         while self._queue and self._queue[0].t <= deadline:
             due = self._queue.popleft()
         return due
@@ -343,7 +270,7 @@ class Perception:
         one, drop and count the rest (they arrived after, or together with, a newer frame)."""
         heap, due = self._heap, None
         newest = self._held.timestamp if self._held is not None else None
-        while heap and heap[0][0] <= t + _EPS_T:
+        while heap and heap[0][0] <= t + EPS_T:
             frame = heapq.heappop(heap)[2]
             if newest is None or frame.t > newest:
                 if due is not None:
@@ -376,7 +303,7 @@ class Perception:
         if m is not self._direct_model:  # a model set after the reset
             self._direct_model, self._direct = m, _direct(m)
         jitter = m.latency_jitter > 0.0
-        k = math.floor(t * m.rate + _EPS_T)
+        k = math.floor(t * m.rate + EPS_T)
         if k > self._last_k:
             self._last_k = k
             if self._direct:  # what _take, the queue and _due_fifo do for it: the frame of now, delivered now
@@ -433,6 +360,16 @@ class Perception:
             due.A, due.B, due.capsule_radii, due.t, due.box_centers, due.box_rotations, due.box_half_extents,
             due.velocities_A, due.velocities_B, due.box_velocities, ids[0], ids[1], ids[2],
         )  # fmt: skip
+
+    @property
+    def outliers(self) -> int:
+        """Random outlier points drawn so far."""
+        return self._outliers.random_count
+
+    @property
+    def outlier_events_applied(self) -> int:
+        """Scripted outlier events applied so far."""
+        return self._outliers.events_applied
 
     @property
     def dropout_fraction(self) -> float:
