@@ -106,6 +106,15 @@ def test_a_time_stamp_from_the_future_ages_from_its_arrival():
     assert view.pause and view.obstacles.sphere_radii[0] == pytest.approx(0.1 + 2.0 * 0.6)
 
 
+def _trusted_capsule(velocities_A: np.ndarray) -> Obstacles:
+    """One capsule built without validation, with the given endpoint-A velocity rows."""
+    e = np.zeros((0, 3))
+    return Obstacles.trusted(
+        e, np.zeros(0), e, e, e, np.zeros(0), np.array([[0, 0, 1.0]]), np.array([[0, 0, 1.2]]), np.array([0.1]),
+        None, capsule_velocities_A=velocities_A,
+    )  # fmt: skip
+
+
 @pytest.mark.parametrize(
     ("obstacles", "why"),
     [
@@ -120,6 +129,11 @@ def test_a_time_stamp_from_the_future_ages_from_its_arrival():
         (Obstacles(capsule_A=[[1e200, 0, 0]], capsule_B=[[0, 0, 0]], capsule_radii=[0.1]), "physical bound"),
         (Obstacles(sphere_centers=[[0, 0, 1.0]], sphere_radii=[1e4]), "physical bound"),
         (Obstacles(sphere_centers=[[0, 0, 1.0]], sphere_radii=[0.1], sphere_velocities=[[0, 2e3, 0]]), "bound"),
+        # capsule endpoint and box centre speeds are bounded like sphere speeds (the same "physical bound")
+        (Obstacles(capsule_A=[[0, 0, 1.0]], capsule_B=[[0, 0, 1.2]], capsule_radii=[0.1],
+                   capsule_velocities_B=[[0, 0, 5e3]]), "bound"),  # fmt: skip
+        (Obstacles().with_boxes([[0.5, 0, 0.5]], [np.eye(3)], [[0.1] * 3], [[2e3, 0, 0]]), "bound"),
+        (_trusted_capsule(velocities_A=np.zeros((2, 3))), "malformed"),  # rows that do not match the capsules
         (Obstacles.trusted(*([np.zeros(3)] * 9), None), "malformed"),  # type: ignore[arg-type]
         (Obstacles.trusted(*([np.zeros((2, 3))] * 9), None), "malformed"),  # type: ignore[arg-type]
     ],
