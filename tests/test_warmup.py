@@ -84,11 +84,11 @@ def test_bench_prints_every_figure_in_mj_step_medians_and_writes_json(capsys, tm
     assert "x mj_step" in head and "p99 x mj_step" in head
     assert rows[0].startswith(benchmark.MJ_STEP_ROW)
     assert float(rows[0].split()[-2]) == 1.0  # the yardstick in its own unit
-    assert len(rows) == 18 and all(len(row[58:].split()) == 4 for row in rows)  # median, p99 and both ratios
+    assert len(rows) == 19 and all(len(row[58:].split()) == 4 for row in rows)  # median, p99 and both ratios
     loops = text.split("\n\n")[1].splitlines()
     assert "x mj_step" in loops[0] and len(loops) == 4 and loops[-1].startswith("s1_three_spheres")
     data = json.loads(out.read_text())
-    assert data["mj_step"]["x_mj_step"] == 1.0 and len(data["ticks"]) == 17 and len(data["closed_loops"]) == 3
+    assert data["mj_step"]["x_mj_step"] == 1.0 and len(data["ticks"]) == 18 and len(data["closed_loops"]) == 3
     step = data["mj_step"]["median_us"]
     for row in data["ticks"]:
         assert row["x_mj_step"] == pytest.approx(row["median_us"] / step)

@@ -20,6 +20,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from pliant._types import FloatArray
 from pliant.avoidance.params import AvoidanceParams
 from pliant.control.controller import Controller
 from pliant.control.state import RobotState
@@ -85,6 +86,7 @@ def tick_table(ticks: int = 5000, spheres: int = 20) -> list[tuple[str, float, f
         (f"full tick, fused ({spheres} spheres + plane, new frame each tick)", *timeit(_tick_fn(ctrl, obs), ticks)),
         ("  the same, reuse_outputs (no array allocated per tick)", *timeit(_tick_fn(reused, obs), ticks)),
         ("  the same, a new frame every 33rd tick (30 Hz)", *timeit(_tick_fn(reused, obs, 33), ticks)),
+        ("  the same, 30 Hz, joint 4 in its soft band (§3.9)", *timeit(_banded_tick(spheres), ticks)),
         ("  its compiled call alone (fused_tick_packed)", *timeit(_kernel_fn(reused, obs), ticks)),
         ("  its Pinocchio pass (M, g)", *timeit(lambda: robot.mass_and_gravity_in_place(q), ticks)),
         ("full tick, staged (each stage its own call, the reference)", *timeit(_tick_fn(staged, obs), ticks)),
@@ -260,10 +262,20 @@ def measure(
     return result
 
 
-def _tick_fn(ctrl: Controller, obs: Obstacles, every: int = 1) -> Callable[[], None]:
-    """One controller tick per call, with increasing time stamps (the safety layer rejects repeats); the observation
-    on every ``every``-th tick (``None``, no new frame, on the others)."""
-    q, dq = Q_START.copy(), np.full(7, 0.05)
+def _banded_tick(spheres: int) -> Callable[[], None]:
+    """:func:`_tick_fn` (``reuse_outputs``, 30 Hz) with joint 4 held 0.07 rad inside its 0.15 rad soft band: the soft
+    limit's torque acts and the DMP's time scaling takes the own-torque discount (docs/algorithm.md §3.9)."""
+    robot, ctrl, _, obs = _setup(spheres, reuse_outputs=True)
+    q = Q_START.copy()
+    q[3] = robot.position_limits[0][3] + 0.08
+    ctrl.reset(RobotState(0.0, q, np.zeros(7)))
+    return _tick_fn(ctrl, obs, 33, q)
+
+
+def _tick_fn(ctrl: Controller, obs: Obstacles, every: int = 1, q: FloatArray | None = None) -> Callable[[], None]:
+    """One controller tick per call at ``q`` (default the start pose), with increasing time stamps (the safety layer
+    rejects repeats); the observation on every ``every``-th tick (``None``, no new frame, on the others)."""
+    q, dq = (Q_START if q is None else q).copy(), np.full(7, 0.05)
     count = [0]
 
     def tick() -> None:

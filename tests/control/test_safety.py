@@ -130,8 +130,15 @@ def _trusted_capsule(velocities_A: np.ndarray) -> Obstacles:
         (Obstacles(sphere_centers=[[0, 0, 1.0]], sphere_radii=[1e4]), "physical bound"),
         (Obstacles(sphere_centers=[[0, 0, 1.0]], sphere_radii=[0.1], sphere_velocities=[[0, 2e3, 0]]), "bound"),
         # capsule endpoint and box centre speeds are bounded like sphere speeds (the same "physical bound")
-        (Obstacles(capsule_A=[[0, 0, 1.0]], capsule_B=[[0, 0, 1.2]], capsule_radii=[0.1],
-                   capsule_velocities_B=[[0, 0, 5e3]]), "bound"),  # fmt: skip
+        (
+            Obstacles(
+                capsule_A=[[0, 0, 1.0]],
+                capsule_B=[[0, 0, 1.2]],
+                capsule_radii=[0.1],
+                capsule_velocities_B=[[0, 0, 5e3]],
+            ),
+            "bound",
+        ),
         (Obstacles().with_boxes([[0.5, 0, 0.5]], [np.eye(3)], [[0.1] * 3], [[2e3, 0, 0]]), "bound"),
         (_trusted_capsule(velocities_A=np.zeros((2, 3))), "malformed"),  # rows that do not match the capsules
         (Obstacles.trusted(*([np.zeros(3)] * 9), None), "malformed"),  # type: ignore[arg-type]

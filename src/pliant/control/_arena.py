@@ -16,6 +16,7 @@ import numpy as np
 from pliant._types import FloatArray
 from pliant.avoidance.signal import AvoidanceField
 from pliant.control import _fused as F
+from pliant.control._discount import work_size
 
 if TYPE_CHECKING:
     from pliant.control.controller import Controller
@@ -69,7 +70,7 @@ def build_arena(
         F.E_DQ_NULL: np.zeros(n), F.E_TAU_JL: ctrl._tau_jl, F.E_TAU_V: ctrl._tau_v, F.E_ACC: w.acc,
         F.E_COLUMN_WEIGHT: w.column_weight, F.E_DM_DQ: w.dm_dq, F.E_DQ_OBS: w.dq_obs, F.E_V_OBS: w.v_obs,
         F.E_CAPSULE_MIN: w.capsule_min, F.E_BOUNDS: w.bounds, F.E_OUT: np.zeros(out_size),
-        F.E_SCALARS: _scalars(ctrl, field, use_avoidance),
+        F.E_SCALARS: _scalars(ctrl, field, use_avoidance), F.E_HELD: np.zeros(work_size(n) + 3),
     }  # fmt: skip
     ints = {F.E_CAP_LINK: robot._cap_link, F.E_PAIRS: kp[12]}
     head = 4 * F.N_ENTRIES

@@ -19,6 +19,7 @@ from numba import njit
 
 from pliant._numba_views import view2d, view3d
 from pliant.avoidance._kernels import avoidance_kernel
+from pliant.control._discount import discounted_error
 from pliant.control._kernels import (
     joint_limit_torque,
     joint_velocity_barrier,
@@ -34,7 +35,7 @@ CLIPPED, RATE_LIMITED, TORQUE_NONFINITE = 1, 2, 4  # shape_torque's bits
 AVOID_NONFINITE = 8  # the avoidance signal was not finite: dropped (q_dot_obs = 0), the DMP not stepped
 JL_ACTIVE = 16  # a soft joint-limit torque acts this tick
 STEPPED = 32  # the DMP was stepped
-NEEDS_E_TAU = 64  # not stepped: the time scaling needs the own-torque discount (computed in Python, §3.9)
+DISCOUNTED = 64  # stepped with the own-torque discount: a share of e_p set no time scaling (§3.9)
 DMP_SHIFT = 8  # dmp_step's return code, shifted
 
 # ---- the scalar outputs (the first slots of the buffer) --------------------------------------------------
@@ -71,7 +72,8 @@ def fused_tick(q, dq, M, g, chain, kin, avoid, obstacles, impedance, null, limit
         obstacles: The avoidance kernel's obstacle rows this tick.
         impedance: (K, D, band, eo_prev, e_v, F).
         null: (use, d_n, unit_basis, Z, dq_null) — ``dq_null`` receives q_dot_obs (eq. 7).
-        limits: (margin, lower, upper, stiffness, damping, tau_jl, discount, onset, use_onset, rate, tau_v).
+        limits: (margin, lower, upper, stiffness, damping, tau_jl, discount, onset, use_onset, rate, tau_v,
+            held): ``held`` the own-torque discount's work buffer, its last 3 slots the e_tau of the tick.
         safety: (tau_max, last, has_last, max_step).
         dmp: (step, st, cfg, mw, goal, dgoal, ddgoal, dt, goal_flags): ``step`` False when the DMP is paused or the
             controller faulted.
@@ -153,7 +155,7 @@ def fused_tick(q, dq, M, g, chain, kin, avoid, obstacles, impedance, null, limit
     else:
         tau_null[:] = 0.0
     out[S_COLUMN] = column
-    margin, lower, upper, stiffness, damping, tau_jl, discount, onset, use_onset, rate, tau_v = limits
+    margin, lower, upper, stiffness, damping, tau_jl, discount, onset, use_onset, rate, tau_v, held = limits
     if margin > 0.0:
         if joint_limit_torque(q, dq, lower, upper, margin, stiffness, damping, tau_jl):
             bits |= JL_ACTIVE
@@ -170,13 +172,18 @@ def fused_tick(q, dq, M, g, chain, kin, avoid, obstacles, impedance, null, limit
     bits |= shaped
     if shaped & TORQUE_NONFINITE:
         return bits
-    # 6. DMP step (eqs. 1-4, 15) with this tick's goal, unless paused, faulted or waiting for the discount.
+    # 6. DMP step (eqs. 1-4, 15) with this tick's goal, unless paused or faulted; while a soft joint limit acts, the
+    #    time scaling sees e_p less what the limit's torque explains (the own-torque discount, §3.9).
     step, _, cfg, mw, goal, dgoal, ddgoal, dt, goal_flags = dmp
     if not step or bits & AVOID_NONFINITE:
         return bits
+    e_tau = e[0:3]
     if discount and bits & JL_ACTIVE:
-        return bits | NEEDS_E_TAU
-    code = D.dmp_step(st, cfg, mw, e[0:3], de_p, e[0:3], de_p, v_obs, goal, dgoal, ddgoal, dt, goal_flags)
+        w = held.shape[0] - 3
+        e_tau = held[w:]
+        if discounted_error(q, J, M, tau_jl, lower, upper, margin, K, e[0:3], held[:w], e_tau):
+            bits |= DISCOUNTED
+    code = D.dmp_step(st, cfg, mw, e[0:3], de_p, e_tau, de_p, v_obs, goal, dgoal, ddgoal, dt, goal_flags)
     return bits | STEPPED | (code << DMP_SHIFT)
 
 
@@ -189,9 +196,9 @@ def fused_tick(q, dq, M, g, chain, kin, avoid, obstacles, impedance, null, limit
     E_PLACE_R, E_PLACE_P, E_FLANGE, E_CAP_A, E_CAP_B, E_FLANGE_ROT, E_RADIUS, E_WEIGHT, E_VBOUND, E_K, E_D, E_LOWER,
     E_UPPER, E_ONSET, E_TAU_MAX, E_ZERO3, E_ORIGINS, E_R_RAW, E_J, E_A, E_B, E_J_A, E_J_B, E_R_LINKS, E_R, E_EO_PREV,
     E_E_V, E_WRENCH, E_Z, E_DQ_NULL, E_TAU_JL, E_TAU_V, E_ACC, E_COLUMN_WEIGHT, E_DM_DQ, E_DQ_OBS, E_V_OBS,
-    E_CAPSULE_MIN, E_BOUNDS, E_OUT, E_SCALARS, E_CAP_LINK, E_PAIRS,
-) = range(43)  # fmt: skip
-N_ENTRIES = 43
+    E_CAPSULE_MIN, E_BOUNDS, E_OUT, E_SCALARS, E_CAP_LINK, E_PAIRS, E_HELD,
+) = range(44)  # fmt: skip
+N_ENTRIES = 44
 INT_ENTRIES = (E_CAP_LINK, E_PAIRS)  # stored in the table's tail, not the float arena
 # scalars: flags and gains of the stages, then the avoidance kernel's KernelParams scalars in their order
 (
@@ -258,7 +265,7 @@ def fused_tick_packed(q, dq, M, g, arena, table, prev, scratch, obstacles, st, c
     limits = (
         sc[SC_MARGIN], _v1(arena, table, E_LOWER), _v1(arena, table, E_UPPER), sc[SC_JL_K], sc[SC_JL_D],
         _v1(arena, table, E_TAU_JL), sc[SC_DISCOUNT] != 0.0, _v1(arena, table, E_ONSET), sc[SC_USE_ONSET] != 0.0,
-        sc[SC_RATE], _v1(arena, table, E_TAU_V),
+        sc[SC_RATE], _v1(arena, table, E_TAU_V), _v1(arena, table, E_HELD),
     )  # fmt: skip
     tau_max = _v1(arena, table, E_TAU_MAX)
     safety = (tau_max, last if has_last else tau_max, has_last, sc[SC_MAX_STEP])

@@ -22,6 +22,7 @@ from pliant.avoidance.params import AvoidanceParams
 from pliant.avoidance.signal import AvoidanceField
 from pliant.avoidance.steering import SteeringParams, steering_acceleration
 from pliant.body.flags import SafetyFlag
+from pliant.control._discount import work_size
 from pliant.control._kernels import all_finite2, joint_limit_torque, joint_velocity_barrier
 from pliant.control.fused import FusedTick, Unfused, unsupported
 from pliant.control.impedance import ImpedanceLaw
@@ -158,6 +159,7 @@ class Controller(ObstacleIntake, TaskSequence):
         self._dq_onset = onset * np.asarray(robot.velocity_limit, dtype=float) if onset > 0.0 else None
         self._tau_v = np.zeros(robot.dof)
         self._tau_jl = np.zeros(robot.dof)
+        self._held_work = np.zeros(work_size(robot.dof))
         self._g_hold: FloatArray | None = None
         self._reuse_outputs = reuse_outputs
         #: Why the ticks run staged (``""``: fused).

@@ -88,7 +88,6 @@ class FusedTick:
             self._prev = self._field._work.prev_normals
             self._scratch = self._field._work.sphere_scratch
         self._arena, self._table, views = build_arena(ctrl, self._field, self._use_avoidance, self._size)
-        self._J = views[F.E_J]
         #: Ticks the fused call ran (the others held or ran staged).
         self.ticks = 0
         # The kernel writes one output buffer; the records of a tick are read-only views of it, made once
@@ -186,7 +185,7 @@ class FusedTick:
         ctrl._g_hold = self._g
         self.ticks += 1
         records = self._records if self.reuse_outputs else self._records_of(out.copy())
-        tau_cmd, tau_task, tau_null, e_p, e_o, p, Q, de_p, y, dy, ddy, Q_d, w_d, dw_d, g_out = records
+        tau_cmd, tau_task, tau_null, e_p, e_o, p, Q, _de_p, y, dy, ddy, Q_d, w_d, dw_d, g_out = records
         # Torque shaping's outcome (§7.2).
         if bits & F.TORQUE_NONFINITE:
             shaped = safety.limit(self._tau_sum.copy())  # latches and shapes the hold, as the staged path
@@ -206,14 +205,9 @@ class FusedTick:
         flags |= view.flags
         if goal_reason:
             flags |= _GOAL_NONFINITE | safety.latch(goal_reason)
-        # The DMP step (eqs. 1-4, 15) the kernel made, or the one it left for Python (the own-torque discount).
+        # The DMP step (eqs. 1-4, 15, with the own-torque discount of §3.9) the kernel made: its bookkeeping.
         if bits & F.STEPPED:
             flags |= ctrl._stepped(t, p, goal, bits >> F.DMP_SHIFT, dt)
-        elif bits & F.NEEDS_E_TAU:
-            e_w, de_w = e_p.copy(), de_p.copy()  # writable: the DMP kernel's signature
-            e_tau = ctrl._time_scaling_error(q, self._J, M, e_w)
-            v_obs = self._field._work.v_obs
-            flags |= ctrl._advance(t, p, e_w, de_w, v_obs, goal, goal_p, dgoal_p, e_tau, dt)
         column = int(out.item(F.S_COLUMN))
         reused = self._reused
         if self.reuse_outputs and reused is not None:  # the records of the last tick, their fields written anew

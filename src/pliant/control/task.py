@@ -14,9 +14,9 @@ import numpy as np
 
 from pliant._types import FloatArray
 from pliant.body.flags import SafetyFlag
+from pliant.control._discount import discounted_error
 from pliant.control.params import ControllerParams
 from pliant.control.safety import SafetyLayer
-from pliant.dmp.held import explained_torque, own_error, time_scaling_error
 from pliant.dmp.virtual import VirtualDMP
 from pliant.errors import PliantError
 from pliant.robot.model import RobotModel
@@ -53,6 +53,7 @@ class TaskSequence:
     _t_dmp: float | None
     _jl_margin: float
     _tau_jl: FloatArray
+    _held_work: FloatArray  # the own-torque discount's scratch (control._discount.work_size)
 
     @property
     def dmp(self) -> VirtualDMP:
@@ -159,17 +160,18 @@ class TaskSequence:
         freeze of eq. 4 is what keeps the impedance from pressing the joint through it).
 
         Only the joint-limit torque counts: the nullspace torque is dynamically consistent (``J M⁻¹ τ_n = 0``, §5.2),
-        so it holds the flange nowhere. Never raises: a failed solve keeps ``e_p`` (the conservative side).
+        so it holds the flange nowhere. The compiled kernel the fused tick calls too (``control._discount``: the
+        paths stay bit-identical; :mod:`pliant.dmp.held` is its reference). Never raises: a failed factorisation
+        keeps ``e_p`` (the conservative side).
         """
         if not (self._params.discount_own_torques and self._jl_margin > 0.0 and self._tau_jl.any()):
             return e_p
         lo, hi = self.robot.position_limits
-        tau_own = explained_torque(self._tau_jl, q, lo, hi, self._jl_margin)
-        try:
-            e_own = own_error(J, M, tau_own, self._params.stiffness[:3])
-        except np.linalg.LinAlgError:
-            return e_p
-        return time_scaling_error(e_p, e_own)
+        e_tau = np.empty(3)
+        discounted_error(
+            q, J, M, self._tau_jl, lo, hi, self._jl_margin, self._params.stiffness, e_p, self._held_work, e_tau
+        )
+        return e_tau
 
     def _advance_task(self, t: float, p: FloatArray, goal: FloatArray) -> None:
         """Start the next movement once this one's phase has decayed and the flange is at its goal."""

@@ -1,0 +1,72 @@
+"""The compiled own-torque discount (control/_discount.py) against its NumPy reference (dmp/held.py, §3.9)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pliant.control._discount import discounted_error, work_size
+from pliant.dmp.held import explained_torque, own_error, time_scaling_error
+
+TOL = 1e-12  # [m]: the issue's bound for the compiled kernels against their references
+K_P = np.array([200.0, 200.0, 200.0, 100.0, 100.0, 100.0])  # the impedance's K (the kernel reads its first 3)
+MARGIN = 0.15  # [rad]
+
+
+def _reference(q, J, M, tau_jl, lo, hi, e_p, kp=K_P):
+    return time_scaling_error(e_p, own_error(J, M, explained_torque(tau_jl, q, lo, hi, MARGIN), kp[:3]))
+
+
+def _kernel(q, J, M, tau_jl, lo, hi, e_p, kp=K_P):
+    out = np.full(3, np.nan)
+    done = discounted_error(q, J, M, tau_jl, lo, hi, MARGIN, kp, e_p, np.zeros(work_size(q.shape[0])), out)
+    return out, bool(done)
+
+
+def test_the_kernel_matches_the_reference_on_random_configurations(robot, random_configs):
+    """Random joint-limit torques (some joints idle), errors with and against them, configurations near the
+    limits (the fade) and far from them."""
+    lo, hi = robot.position_limits
+    rng = np.random.default_rng(3)
+    removed = 0
+    for q in random_configs:
+        kin = robot.update(q, np.zeros(robot.dof))
+        tau_jl = rng.normal(0.0, 20.0, robot.dof) * (rng.random(robot.dof) < 0.5)
+        e_p = rng.normal(0.0, 0.05, 3)
+        out, done = _kernel(q, kin.J, kin.M, tau_jl, lo, hi, e_p)
+        np.testing.assert_allclose(out, _reference(q, kin.J, kin.M, tau_jl, lo, hi, e_p), rtol=0, atol=TOL)
+        removed += done
+    assert removed > 100  # most of the errors had a share along the explained offset
+
+
+def test_the_kernel_keeps_the_error_where_the_reference_does(robot):
+    """No stiffness, no torque, a torque beyond the fade, and a factorisation that fails: e_p unchanged."""
+    lo, hi = robot.position_limits
+    q = 0.5 * (lo + hi)
+    kin = robot.update(q, np.zeros(robot.dof))
+    e_p = np.array([0.03, -0.01, 0.02])
+    cases = {
+        "no stiffness": (q, kin.M, np.ones(robot.dof), np.array([200.0, 0.0, 200.0])),
+        "no torque": (q, kin.M, np.zeros(robot.dof), K_P),
+        "at the limit": (hi.copy(), kin.M, np.ones(robot.dof), K_P),  # the discount has faded to nothing
+        "M not finite": (q, np.full_like(kin.M, np.nan), np.ones(robot.dof), K_P),
+        "M indefinite": (q, -kin.M, np.ones(robot.dof), K_P),
+    }
+    for why, (qq, M, tau, kp) in cases.items():
+        out, done = _kernel(qq, kin.J, M, tau, lo, hi, e_p, kp)
+        assert not done, why
+        np.testing.assert_array_equal(out, e_p, err_msg=why)
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_only_the_explained_share_is_removed(robot, sign):
+    """An error along the offset the torque explains goes (up to that offset); one against it stays whole."""
+    lo, hi = robot.position_limits
+    q = 0.5 * (lo + hi)
+    kin = robot.update(q, np.zeros(robot.dof))
+    tau = np.zeros(robot.dof)
+    tau[3] = 5.0
+    e_own = own_error(kin.J, kin.M, tau, K_P[:3])
+    out, done = _kernel(q, kin.J, kin.M, tau, lo, hi, sign * 0.5 * e_own)
+    assert done == (sign > 0)
+    np.testing.assert_allclose(out, 0.0 if sign > 0 else -0.5 * e_own, atol=TOL)
