@@ -55,13 +55,17 @@ def test_the_dmp_step_allocates_nothing():
     assert _allocations(lambda k: _dmp_steps(k, *args), 50) - _allocations(lambda k: _dmp_steps(k, *args), 0) == 0
 
 
-@pytest.mark.parametrize(("stepping", "spheres"), [(False, 20), (True, 20), (True, 100)])
-def test_the_fused_tick_allocates_one_buffer_per_tick(stepping, spheres):
-    """The one left: the 6x6 elimination buffer of the nullspace's seven minors (control/_kernels.null_vector);
-    100 spheres: the data-parallel sphere pass (avoidance/_sphere_pass.py) allocates nothing either."""
+@pytest.mark.parametrize(("stepping", "spheres", "banded"), [(False, 20, False), (True, 20, False), (True, 100, False),
+                                                           (True, 20, True)])  # fmt: skip
+def test_the_fused_tick_allocates_nothing(stepping, spheres, banded):
+    """Every buffer is the arena's (the null vector's minors and the own-torque discount's scratch too); 100
+    spheres: the data-parallel sphere pass (avoidance/_sphere_pass.py) allocates nothing either."""
     _, ctrl, _, obs = B._setup(spheres, reuse_outputs=True)
     q, dq = B.Q_START.copy(), np.full(7, 0.05)
+    if banded:  # joint 4 inside its soft band: the limit torque and the own-torque discount of the DMP step
+        q[3] = ctrl.robot.position_limits[0][3] + 0.08
     ctrl.step(RobotState(1e-3, q, dq), obs)  # the observation's rows prepared
+    assert ctrl._tau_jl.any() == banded
     fused = ctrl._fused
     assert fused is not None
     M, g = ctrl.robot.mass_and_gravity(q)
@@ -73,4 +77,4 @@ def test_the_fused_tick_allocates_one_buffer_per_tick(stepping, spheres):
         _fused_ticks(k, *args)
 
     ticks = 20
-    assert (_allocations(call, ticks) - _allocations(call, 0)) / ticks == 1.0
+    assert _allocations(call, ticks) - _allocations(call, 0) == 0

@@ -27,7 +27,7 @@ def test_null_vector_equals_svd_and_joint4_component_vanishes(robot, random_conf
     z = np.empty(7)
     for q in random_configs:
         J = robot.update(q, np.zeros(7)).J
-        null_vector(J, z)
+        null_vector(J, z, np.empty((6, 6)))
         z_svd = np.linalg.svd(J)[2][-1]
         assert abs(abs(z @ z_svd) - 1.0) < 1e-9
         assert abs(z[3]) < 1e-9

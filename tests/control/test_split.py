@@ -21,7 +21,7 @@ from pliant.robot.description import Q_START
 
 def _split(J, dm_dq, dq_obs, bound):
     z, target = np.empty(7), np.empty(7)
-    r = nullspace_first_split(J, dm_dq, dq_obs, bound, z, target)
+    r = nullspace_first_split(J, dm_dq, dq_obs, bound, z, target, np.empty((6, 6)))
     return r, target - r * dq_obs, z  # share, q_dot_N, z
 
 

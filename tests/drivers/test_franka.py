@@ -45,6 +45,47 @@ def fr3() -> RobotModel:
     return RobotModel("fr3")
 
 
+#: Robot time over wall time that franka-sim must keep under a client that only reads and sends gravity, for the
+#: tests whose requirement is the 1 kHz loop itself (docs/decisions.md, "The driver tests need a host that runs
+#: franka-sim in real time"): a robot's control PC keeps 1.0; a slow shared host may not, whatever the client does.
+MIN_SIM_SPEED = 0.95
+
+
+@pytest.fixture(scope="module")
+def sim_speed(sim_env, fr3) -> tuple[float, str]:
+    """(robot time / wall time, what was measured) of 2000 gravity-only cycles through FrankaDriver, on a server of
+    its own at the tests' priorities."""
+    server = sim_env.server(enforce=True).start()
+    try:
+        with FrankaDriver(server.host, fr3, realtime=CLIENT_PRIORITY) as driver:
+            driver.connect()
+            driver.start()
+            first = last = None
+            for _ in range(2000):
+                s = driver.read()
+                if s is None:
+                    break
+                first = s.t if first is None else first
+                last = s.t
+                driver.send(driver.gravity)
+            st = driver.stats
+    finally:
+        server.stop()
+    wall = st.last_wall - st.first_wall
+    speed = (last - first) / wall if first is not None and last is not None and wall > 0.0 else 0.0
+    return speed, f"{st.cycles} cycles at {st.rate_hz:.0f} Hz, the simulator at {speed:.2f}x real time"
+
+
+@pytest.fixture
+def real_time_host(sim_speed) -> None:
+    """Skip, saying what was measured, where franka-sim cannot keep real time (a 1 kHz requirement says nothing)."""
+    speed, what = sim_speed
+    if speed < MIN_SIM_SPEED:
+        pytest.skip(
+            f"franka-sim does not keep real time on this host with a gravity-only client ({what} < {MIN_SIM_SPEED})"
+        )
+
+
 def reach_task(folder: Path, fr3: RobotModel, duration: float = 7.0) -> Path:
     """A scenario YAML: a 5 s minimum-jerk reach of the flange +12 cm along y from SIM_Q0 (orientation held) and a
     sphere (r = 5 cm) on a conveyor along -x at 0.25 m/s that crosses under the path's midpoint at t = 2.5 s, 16 cm
@@ -91,7 +132,7 @@ def hold_cycles(driver: FrankaDriver, n: int, q_hold: np.ndarray | None = None) 
 
 
 # -- the reach -------------------------------------------------------------------------------------
-def test_reach_past_a_crossing_sphere_through_the_driver(fresh_sim_server, fr3, tmp_path):
+def test_reach_past_a_crossing_sphere_through_the_driver(real_time_host, fresh_sim_server, fr3, tmp_path):
     """Must show (issue 11): a 5 s reach of >= 10 cm with a perceived sphere crossing the path ends within 1 cm of its
     goal with >= 0.05 m true clearance (pliant's distances from the measured q), no communication reflex, and a
     command success rate >= 0.9 as the simulator reports it."""
@@ -261,7 +302,7 @@ def test_no_cyclic_garbage_collection_inside_a_motion(franka_sim_server, fr3):
 
 
 # -- pliant drive ----------------------------------------------------------------------------------
-def test_pliant_drive_runs_a_task_on_the_simulator(franka_sim_server, fr3, tmp_path, capsys):
+def test_pliant_drive_runs_a_task_on_the_simulator(real_time_host, franka_sim_server, fr3, tmp_path, capsys):
     """The command homes to the task's start_q (from wherever the session's arm is), runs 2 s of it, prints one line
     and writes the log."""
     task = reach_task(tmp_path, fr3)
@@ -281,7 +322,7 @@ _CLI_WITH_STACK_DUMPS = (
 )
 
 
-def test_ctrl_c_ends_pliant_drive_cleanly(franka_sim_server, fr3, tmp_path):
+def test_ctrl_c_ends_pliant_drive_cleanly(real_time_host, franka_sim_server, fr3, tmp_path):
     """SIGINT mid-task: the motion ends with motion_finished (the robot is back in Idle, not in Reflex), the summary
     line says so, exit code 130, no traceback."""
     task = reach_task(tmp_path, fr3)

@@ -71,6 +71,7 @@ def build_arena(
         F.E_COLUMN_WEIGHT: w.column_weight, F.E_DM_DQ: w.dm_dq, F.E_DQ_OBS: w.dq_obs, F.E_V_OBS: w.v_obs,
         F.E_CAPSULE_MIN: w.capsule_min, F.E_BOUNDS: w.bounds, F.E_OUT: np.zeros(out_size),
         F.E_SCALARS: _scalars(ctrl, field, use_avoidance), F.E_HELD: np.zeros(work_size(n) + 3),
+        F.E_MINORS: np.zeros((6, 6)),
     }  # fmt: skip
     ints = {F.E_CAP_LINK: robot._cap_link, F.E_PAIRS: kp[12]}
     head = 4 * F.N_ENTRIES

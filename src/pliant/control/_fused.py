@@ -71,7 +71,8 @@ def fused_tick(q, dq, M, g, chain, kin, avoid, obstacles, impedance, null, limit
         avoid: (use, capsule radius, capsule weight, params, workspace) of the avoidance kernel.
         obstacles: The avoidance kernel's obstacle rows this tick.
         impedance: (K, D, band, eo_prev, e_v, F).
-        null: (use, d_n, unit_basis, Z, dq_null) — ``dq_null`` receives q_dot_obs (eq. 7).
+        null: (use, d_n, unit_basis, Z, dq_null, minors) — ``dq_null`` receives q_dot_obs (eq. 7), ``minors``
+            (6, 6) is the null vector's scratch.
         limits: (margin, lower, upper, stiffness, damping, tau_jl, discount, onset, use_onset, rate, tau_v,
             held): ``held`` the own-torque discount's work buffer, its last 3 slots the e_tau of the tick.
         safety: (tau_max, last, has_last, max_step).
@@ -148,10 +149,10 @@ def fused_tick(q, dq, M, g, chain, kin, avoid, obstacles, impedance, null, limit
     # 4. Impedance (eq. 5) + nullspace (eqs. 7-10) + soft joint limits (§5.5) + velocity barrier (§7.8).
     K, Dm, band, eo_prev, e_v, F = impedance
     task_torque(Q, J, dq, ref[3:6], ref[9:13], ref[13:16], p, ref[0:3], K, Dm, band, eo_prev, e, e_v, F, tau_task)
-    use_null, d_n, unit_basis, Z, _ = null
+    use_null, d_n, unit_basis, Z, _, minors = null
     column = -1
     if use_null:
-        column = nullspace_torque(J, M, dq, dq_null, d_n, unit_basis, Z, tau_null)
+        column = nullspace_torque(J, M, dq, dq_null, d_n, unit_basis, Z, tau_null, minors)
     else:
         tau_null[:] = 0.0
     out[S_COLUMN] = column
@@ -196,9 +197,9 @@ def fused_tick(q, dq, M, g, chain, kin, avoid, obstacles, impedance, null, limit
     E_PLACE_R, E_PLACE_P, E_FLANGE, E_CAP_A, E_CAP_B, E_FLANGE_ROT, E_RADIUS, E_WEIGHT, E_VBOUND, E_K, E_D, E_LOWER,
     E_UPPER, E_ONSET, E_TAU_MAX, E_ZERO3, E_ORIGINS, E_R_RAW, E_J, E_A, E_B, E_J_A, E_J_B, E_R_LINKS, E_R, E_EO_PREV,
     E_E_V, E_WRENCH, E_Z, E_DQ_NULL, E_TAU_JL, E_TAU_V, E_ACC, E_COLUMN_WEIGHT, E_DM_DQ, E_DQ_OBS, E_V_OBS,
-    E_CAPSULE_MIN, E_BOUNDS, E_OUT, E_SCALARS, E_CAP_LINK, E_PAIRS, E_HELD,
-) = range(44)  # fmt: skip
-N_ENTRIES = 44
+    E_CAPSULE_MIN, E_BOUNDS, E_OUT, E_SCALARS, E_CAP_LINK, E_PAIRS, E_HELD, E_MINORS,
+) = range(45)  # fmt: skip
+N_ENTRIES = 45
 INT_ENTRIES = (E_CAP_LINK, E_PAIRS)  # stored in the table's tail, not the float arena
 # scalars: flags and gains of the stages, then the avoidance kernel's KernelParams scalars in their order
 (
@@ -261,7 +262,10 @@ def fused_tick_packed(q, dq, M, g, arena, table, prev, scratch, obstacles, st, c
         _v1(arena, table, E_K), _v1(arena, table, E_D), sc[SC_BAND], _v1(arena, table, E_EO_PREV),
         _v1(arena, table, E_E_V), _v1(arena, table, E_WRENCH),
     )  # fmt: skip
-    null = (sc[SC_USE_NULL] != 0.0, sc[SC_DN], sc[SC_UNIT] != 0.0, _v1(arena, table, E_Z), _v1(arena, table, E_DQ_NULL))
+    null = (
+        sc[SC_USE_NULL] != 0.0, sc[SC_DN], sc[SC_UNIT] != 0.0, _v1(arena, table, E_Z), _v1(arena, table, E_DQ_NULL),
+        _v2(arena, table, E_MINORS),
+    )  # fmt: skip
     limits = (
         sc[SC_MARGIN], _v1(arena, table, E_LOWER), _v1(arena, table, E_UPPER), sc[SC_JL_K], sc[SC_JL_D],
         _v1(arena, table, E_TAU_JL), sc[SC_DISCOUNT] != 0.0, _v1(arena, table, E_ONSET), sc[SC_USE_ONSET] != 0.0,

@@ -92,8 +92,8 @@ def _det6_without(J, skip, A):
 
 
 @njit(cache=True)
-def null_vector(J, z):
-    """Unit null vector of a 6 x 7 Jacobian.
+def null_vector(J, z, A):
+    """Unit null vector of a 6 x 7 Jacobian into ``z`` (7,); ``A`` (6, 6) is the minors' elimination scratch.
 
     By Cramer's rule z_k is proportional to (-1)^k det(J without column k) (docs/algorithm.md §5.3); these 7 small
     determinants cost ~1 us against ~6 us for an SVD. Near a rank drop all minors vanish and the null
@@ -105,8 +105,7 @@ def null_vector(J, z):
     for r in range(6):
         for c in range(n):
             scale = max(scale, abs(J[r, c]))
-    A = np.empty((6, 6))  # one elimination buffer for the 7 minors
-    for k in range(n):
+    for k in range(n):  # A: one elimination buffer for the 7 minors (the caller's: no allocation)
         d = _det6_without(J, k, A)
         z[k] = d if k % 2 == 0 else -d
         nrm += z[k] * z[k]
@@ -154,17 +153,17 @@ def shape_torque(tau, tau_max, last, has_last, max_step, out):
 
 
 @njit(cache=True)
-def nullspace_torque(J, M, dq, dq_obs, d_n, unit_basis, Z, tau):
+def nullspace_torque(J, M, dq, dq_obs, d_n, unit_basis, Z, tau, A):
     """tau_n = -N^T D_N N (dq - dq_obs), N = (Z M Z^T)^-1 Z M (paper eqs. 7-10), r = 1.
 
     Z = z^T / z_k* with k* = argmax |z_k| (the paper's [-J_r^T J_m^-T, I] with J_r the best-conditioned
     column, docs/algorithm.md §5.3), or the unit null vector when ``unit_basis``. Returns k* (0-based).
 
-    ``Z`` (n,) receives the basis row and ``tau`` (n,) the torque; both are also its scratch (no allocation), so
-    neither may be one of the inputs or the other.
+    ``Z`` (n,) receives the basis row and ``tau`` (n,) the torque; both are also its scratch, and ``A`` (6, 6) that
+    of the null vector's minors (no allocation), so none may be one of the inputs or another.
     """
     n = J.shape[1]
-    null_vector(J, Z)  # the unit null vector, scaled in place below (Z and tau double as the buffers: no allocation)
+    null_vector(J, Z, A)  # the unit null vector, scaled in place below (Z and tau double as the buffers)
     kstar = 0
     for k in range(1, n):
         if abs(Z[k]) > abs(Z[kstar]):

@@ -44,6 +44,7 @@ class NullspaceDamping:
     def __init__(self, damping: float, basis: str = "max") -> None:
         self._scalars = np.array([float(damping), float(basis == "unit")])  # (the fused tick's arena holds them)
         self._Z = np.zeros(7)  # scratch of the kernel
+        self._minors = np.zeros((6, 6))  # the null vector's scratch (the kernel allocates nothing)
 
     @property
     def damping(self) -> float:
@@ -69,7 +70,9 @@ class NullspaceDamping:
         if self._Z.shape[0] != n:
             self._Z = np.zeros(n)
         tau = np.empty(n)
-        column = nullspace_torque(kin.J, kin.M, kin.dq, dq_obs, self.damping, self.unit_basis, self._Z, tau)
+        column = nullspace_torque(
+            kin.J, kin.M, kin.dq, dq_obs, self.damping, self.unit_basis, self._Z, tau, self._minors
+        )
         return tuple.__new__(NullspaceTerms, (tau, column))  # NamedTuple._make without its overhead (every tick)
 
     def basis(self, kin: Kinematics) -> tuple[FloatArray, int]:
@@ -77,5 +80,7 @@ class NullspaceDamping:
         (diagnostics and tests; the same kernel as :meth:`torque`)."""
         n = kin.q.shape[0]
         Z, tau = np.empty(n), np.empty(n)
-        column = nullspace_torque(kin.J, kin.M, kin.dq, np.zeros(n), self.damping, self.unit_basis, Z, tau)
+        column = nullspace_torque(
+            kin.J, kin.M, kin.dq, np.zeros(n), self.damping, self.unit_basis, Z, tau, self._minors
+        )
         return Z, column

@@ -29,16 +29,17 @@ from pliant.errors import ConfigError
 
 
 @njit(cache=True)
-def nullspace_first_split(J, dm_dq, dq_obs, bound, z, dq_target):
-    """Nullspace-first split (docs/algorithm.md §5.6); writes the unit null vector into ``z`` and the velocity the
-    nullspace torque tracks into ``dq_target`` [rad/s]; returns the DMP share r in [0, 1].
+def nullspace_first_split(J, dm_dq, dq_obs, bound, z, dq_target, minors):
+    """Nullspace-first split (docs/algorithm.md §5.6); writes the unit null vector into ``z`` (``minors``: its (6, 6)
+    scratch) and the velocity the nullspace torque tracks into ``dq_target`` [rad/s]; returns the DMP share r in
+    [0, 1].
 
     A request that does not increase the metric (ṁ* <= 0: no avoidance, or a law that pulls inwards) is left to
     the paper's split (r = 1, ``dq_target = dq_obs``); then ``q̇_obs = 0`` for the one-sided laws, so the share's
     value there changes nothing.
     """
     n = J.shape[1]
-    null_vector(J, z)
+    null_vector(J, z, minors)
     mdot = 0.0
     g = 0.0
     s_max = np.inf
@@ -77,6 +78,7 @@ class ObstacleSplit:
             raise ConfigError(f"velocity_bound: expected finite bounds > 0 rad/s, got {b}")
         self.bound = np.ascontiguousarray(b, dtype=np.float64)
         self._z = np.zeros(b.shape[0])
+        self._minors = np.zeros((6, 6))  # the null vector's scratch
         #: The DMP share r of the last :meth:`apply` (1 = the paper's split, 0 = all in the nullspace).
         self.share = 1.0
 
@@ -89,6 +91,6 @@ class ObstacleSplit:
         its task-space part of eq. (6) as the avoidance bounded it.
         """
         dq_target = np.empty(dq_obs.shape[0])
-        r = nullspace_first_split(J, dm_dq, dq_obs, self.bound, self._z, dq_target)
+        r = nullspace_first_split(J, dm_dq, dq_obs, self.bound, self._z, dq_target, self._minors)
         self.share = r
         return dq_target, v_obs * r
