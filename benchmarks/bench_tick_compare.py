@@ -7,9 +7,10 @@ Run it once per checkout, back to back on the same host, e.g. for the commit bef
     python benchmarks/bench_tick_compare.py [--reuse] > after.json
 
 Medians and p99 [µs] of ``Controller.step`` with 1, 20, 100 and 1000 spheres (a new observation every tick) and with
-20 spheres at 30 Hz, the median of a bare ``mujoco.mj_step`` of the empty cell (the arm unpowered: it falls onto
-the bench, a slower step than ``pliant bench``'s held arm) as the yardstick, and the real-time factor of two S1
-runs. Only API that both sides have is used (``--reuse``: ``Controller(reuse_outputs=True)``, issue 15 on).
+20 spheres at 30 Hz (also with joint 4 inside its soft band: ``tick_20_30Hz_banded``), the median of a bare
+``mujoco.mj_step`` of the empty cell (the arm unpowered: it falls onto the bench, a slower step than ``pliant
+bench``'s held arm) as the yardstick, and the real-time factor of two S1 runs. Only API that both sides have is used
+(``--reuse``: ``Controller(reuse_outputs=True)``, issue 15 on).
 """
 
 from __future__ import annotations
@@ -31,9 +32,9 @@ from pliant.scenarios.runner import run_config
 from pliant.sim.cell import build_cell
 
 
-def _tick(ctrl: Controller, obs: Obstacles, every: int = 1) -> Callable[[], None]:
+def _tick(ctrl: Controller, obs: Obstacles, every: int = 1, q0: np.ndarray = Q_START) -> Callable[[], None]:
     # pliant.benchmark._tick_fn's body, kept here: the checkouts before issue 15 have no ``every`` argument there
-    q, dq = Q_START.copy(), np.full(7, 0.05)
+    q, dq = q0.copy(), np.full(7, 0.05)
     count = [0]
 
     def tick() -> None:
@@ -53,6 +54,11 @@ def main() -> None:
         res[f"tick_{n}"] = timeit(_tick(ctrl, obs), 5000 if n <= 100 else 1000)
     _, ctrl, _, obs = _setup(20, **kw)
     res["tick_20_30Hz"] = timeit(_tick(ctrl, obs, 33), 5000)
+    robot, ctrl, _, obs = _setup(20, **kw)  # joint 4 inside its soft band: the own-torque discount (§3.9)
+    q = Q_START.copy()
+    q[3] = robot.position_limits[0][3] + 0.08
+    ctrl.reset(RobotState(0.0, q, np.zeros(7)))
+    res["tick_20_30Hz_banded"] = timeit(_tick(ctrl, obs, 33, q), 5000)
     cfg = registry.load("s1_three_spheres")
     run_config(cfg.model_copy(update={"duration": 1.0}))  # imports and caches outside the timed runs
     res["s1_rtf"] = [float(run_config(cfg)[0].meta["real_time_factor"]) for _ in range(2)]

@@ -46,8 +46,9 @@ def fr3() -> RobotModel:
 
 
 #: Robot time over wall time that franka-sim must keep under a client that only reads and sends gravity, for the
-#: tests whose requirement is the 1 kHz loop itself (docs/decisions.md, "The driver tests need a host that runs
-#: franka-sim in real time"): a robot's control PC keeps 1.0; a slow shared host may not, whatever the client does.
+#: tests that run a torque motion (every one of them relies on libfranka's 1 kHz: lost cycles end a motion in a
+#: communication reflex; docs/decisions.md, "The driver tests need a host that runs franka-sim in real time"): a
+#: robot's control PC keeps 1.0; a slow shared host may not, whatever the client does.
 MIN_SIM_SPEED = 0.95
 
 
@@ -132,7 +133,8 @@ def hold_cycles(driver: FrankaDriver, n: int, q_hold: np.ndarray | None = None) 
 
 
 # -- the reach -------------------------------------------------------------------------------------
-def test_reach_past_a_crossing_sphere_through_the_driver(real_time_host, fresh_sim_server, fr3, tmp_path):
+@pytest.mark.usefixtures("real_time_host")
+def test_reach_past_a_crossing_sphere_through_the_driver(fresh_sim_server, fr3, tmp_path):
     """Must show (issue 11): a 5 s reach of >= 10 cm with a perceived sphere crossing the path ends within 1 cm of its
     goal with >= 0.05 m true clearance (pliant's distances from the measured q), no communication reflex, and a
     command success rate >= 0.9 as the simulator reports it."""
@@ -153,6 +155,7 @@ def test_reach_past_a_crossing_sphere_through_the_driver(real_time_host, fresh_s
 
 
 # -- faults ----------------------------------------------------------------------------------------
+@pytest.mark.usefixtures("real_time_host")
 def test_a_nan_torque_never_reaches_libfranka_and_latches(franka_sim_server, fr3):
     driver, safety = connected(franka_sim_server.host, fr3)
     with driver:
@@ -179,6 +182,7 @@ def test_a_nan_torque_never_reaches_libfranka_and_latches(franka_sim_server, fr3
         assert abs(driver.state.q[6] - q_off[6]) < 0.5 * gap  # the wrist follows the PD
 
 
+@pytest.mark.usefixtures("real_time_host")
 def test_an_over_limit_torque_never_reaches_libfranka_and_latches(franka_sim_server, fr3):
     driver, safety = connected(franka_sim_server.host, fr3)
     with driver:
@@ -195,6 +199,7 @@ def test_an_over_limit_torque_never_reaches_libfranka_and_latches(franka_sim_ser
         driver.reset()
 
 
+@pytest.mark.usefixtures("real_time_host")
 def test_a_torque_step_is_rate_limited_below_libfrankas_1000_nm_per_s(franka_sim_server, fr3):
     """A 5 Nm step on joint 1 (inside its limit) reaches the robot as <= 0.9 Nm per cycle (franka-sim, like the
     robot, aborts a step of more than 1 Nm per cycle with controller_torque_discontinuity), then arrives whole."""
@@ -211,6 +216,7 @@ def test_a_torque_step_is_rate_limited_below_libfrankas_1000_nm_per_s(franka_sim
         assert applied[-1] > 4.0
 
 
+@pytest.mark.usefixtures("real_time_host")
 def test_a_libfranka_reflex_latches_until_an_explicit_reset(franka_sim_server, fr3):
     """A real ControlException: 11 Nm on joint 7 (inside its 12 Nm limit) spins the wrist past 2.62 rad/s and the
     simulator (motion limits enforced, as on the robot) aborts the motion with joint_velocity_violation."""
@@ -248,6 +254,7 @@ def kill_mid_motion(server, fr3: RobotModel) -> tuple[FrankaDriver, SafetyLayer]
     return driver, safety
 
 
+@pytest.mark.usefixtures("real_time_host")
 def test_a_killed_simulator_latches_the_safety_layer(fresh_sim_server, fr3):
     driver, safety = kill_mid_motion(fresh_sim_server, fr3)
     with driver:
@@ -266,6 +273,7 @@ def test_a_killed_simulator_latches_the_safety_layer(fresh_sim_server, fr3):
     reason="measured 1.01-1.03 s: pylibfranka holds the GIL inside readOnce(), so nothing in the process runs until "
     "libfranka's 1 s UDP timeout; see docs/decisions.md (FrankaDriver: dead robot)",
 )
+@pytest.mark.usefixtures("real_time_host")
 def test_a_killed_simulator_latches_within_20_ms_of_the_last_state(fresh_sim_server, fr3):
     driver, _ = kill_mid_motion(fresh_sim_server, fr3)
     with driver:
@@ -302,7 +310,8 @@ def test_no_cyclic_garbage_collection_inside_a_motion(franka_sim_server, fr3):
 
 
 # -- pliant drive ----------------------------------------------------------------------------------
-def test_pliant_drive_runs_a_task_on_the_simulator(real_time_host, franka_sim_server, fr3, tmp_path, capsys):
+@pytest.mark.usefixtures("real_time_host")
+def test_pliant_drive_runs_a_task_on_the_simulator(franka_sim_server, fr3, tmp_path, capsys):
     """The command homes to the task's start_q (from wherever the session's arm is), runs 2 s of it, prints one line
     and writes the log."""
     task = reach_task(tmp_path, fr3)
@@ -322,7 +331,8 @@ _CLI_WITH_STACK_DUMPS = (
 )
 
 
-def test_ctrl_c_ends_pliant_drive_cleanly(real_time_host, franka_sim_server, fr3, tmp_path):
+@pytest.mark.usefixtures("real_time_host")
+def test_ctrl_c_ends_pliant_drive_cleanly(franka_sim_server, fr3, tmp_path):
     """SIGINT mid-task: the motion ends with motion_finished (the robot is back in Idle, not in Reflex), the summary
     line says so, exit code 130, no traceback."""
     task = reach_task(tmp_path, fr3)
