@@ -7,6 +7,7 @@ import pytest
 
 from pliant.control._discount import discounted_error, work_size
 from pliant.dmp.held import explained_torque, own_error, time_scaling_error
+from pliant.robot.model import RobotModel
 
 TOL = 1e-12  # [m]: the issue's bound for the compiled kernels against their references
 K_P = np.array([200.0, 200.0, 200.0, 100.0, 100.0, 100.0])  # the impedance's K (the kernel reads its first 3)
@@ -37,6 +38,21 @@ def test_the_kernel_matches_the_reference_on_random_configurations(robot, random
         np.testing.assert_allclose(out, _reference(q, kin.J, kin.M, tau_jl, lo, hi, e_p), rtol=0, atol=TOL)
         removed += done
     assert removed > 100  # most of the errors had a share along the explained offset
+
+
+def test_the_kernel_matches_the_reference_on_the_fr3_near_its_limits():
+    """The FR3 (other link lengths and limits), every joint within 0.2 rad of a limit: the fade is at work."""
+    fr3 = RobotModel("fr3")
+    lo, hi = fr3.position_limits
+    rng = np.random.default_rng(4)
+    for _ in range(100):
+        near_hi = rng.random(fr3.dof) < 0.5
+        q = np.where(near_hi, hi - rng.uniform(0.0, 0.2, fr3.dof), lo + rng.uniform(0.0, 0.2, fr3.dof))
+        kin = fr3.update(q, np.zeros(fr3.dof))
+        tau_jl = np.where(near_hi, -1.0, 1.0) * rng.uniform(0.0, 30.0, fr3.dof)  # the limit pushes back
+        e_p = rng.normal(0.0, 0.05, 3)
+        out, _ = _kernel(q, kin.J, kin.M, tau_jl, lo, hi, e_p)
+        np.testing.assert_allclose(out, _reference(q, kin.J, kin.M, tau_jl, lo, hi, e_p), rtol=0, atol=TOL)
 
 
 def test_the_kernel_keeps_the_error_where_the_reference_does(robot):
