@@ -1,7 +1,8 @@
 """The whole control scheme of the paper's Fig. 1, one tick at a time (hardware-agnostic, no MuJoCo).
 
-The task's movements and goals are :mod:`pliant.control.task`, the obstacle intake :mod:`pliant.control.intake`
-(the controller's two base classes); the torque side of the tick is here.
+The task's movements and goals are :mod:`pliant.control.task`, the obstacle intake :mod:`pliant.control.intake`, the
+staged tick and the hold :mod:`pliant.control.staged` (the controller's three base classes); the tick's order and
+the fused call are here.
 
 Each stage returns what it computed as a value (the safety layer's verdicts and shaped torque, the impedance's and
 the nullspace's records); the controller combines them top to bottom and keeps only its own state (the task
@@ -20,21 +21,19 @@ from pliant._types import FloatArray
 from pliant._validate import as_array
 from pliant.avoidance.params import AvoidanceParams
 from pliant.avoidance.signal import AvoidanceField
-from pliant.avoidance.steering import SteeringParams, steering_acceleration
+from pliant.avoidance.steering import SteeringParams
 from pliant.body.flags import SafetyFlag
 from pliant.control._discount import work_size
-from pliant.control._kernels import all_finite2, joint_limit_torque, joint_velocity_barrier
 from pliant.control.fused import FusedTick, Unfused, unsupported
 from pliant.control.impedance import ImpedanceLaw
-from pliant.control.intake import ObstacleIntake
 from pliant.control.nullspace import NullspaceDamping
 from pliant.control.output import ControlOutput
 from pliant.control.params import ControllerParams, SafetyParams
-from pliant.control.safety import ObstacleView, SafetyLayer, StateVerdict
+from pliant.control.safety import SafetyLayer
 from pliant.control.split import ObstacleSplit
+from pliant.control.staged import StagedTick, frozen
 from pliant.control.state import RobotState
-from pliant.control.task import MovingGoal, TaskSequence
-from pliant.dmp.reference import Reference
+from pliant.control.task import MovingGoal
 from pliant.dmp.virtual import VirtualDMP
 from pliant.errors import ConfigError, PliantError
 from pliant.estimation.estimator import ObstacleEstimator
@@ -49,12 +48,7 @@ _GOAL_NONFINITE = int(SafetyFlag.GOAL_NONFINITE)
 _FAULT = int(SafetyFlag.FAULT)
 
 
-def _frozen(a: FloatArray) -> FloatArray:
-    a.setflags(write=False)
-    return a
-
-
-class Controller(ObstacleIntake, TaskSequence):
+class Controller(StagedTick):
     """Virtual DMP -> Cartesian impedance + nullspace avoidance -> safety layer (paper Fig. 1).
 
     One tick (docs/algorithm.md §1.5): the safety layer checks the state; the model is updated once;
@@ -139,9 +133,9 @@ class Controller(ObstacleIntake, TaskSequence):
         # the constants handed out in ControlOutputs are read-only, so no caller can corrupt a later tick.
         self._zero = np.zeros(robot.dof)
         self._zero6 = np.zeros(6)
-        self._zero_out = _frozen(np.zeros(robot.dof))
-        self._nan3 = _frozen(np.full(3, np.nan))
-        self._nan4 = _frozen(np.full(4, np.nan))
+        self._zero_out = frozen(np.zeros(robot.dof))
+        self._nan3 = frozen(np.full(3, np.nan))
+        self._nan4 = frozen(np.full(4, np.nan))
         self._last_obstacles = _NO_OBSTACLES
         self._obstacles_received: float | None = None
         self._previous: tuple[Obstacles, float | None] = (_NO_OBSTACLES, None)
@@ -279,107 +273,3 @@ class Controller(ObstacleIntake, TaskSequence):
             except Unfused:  # arrays the fused call could not take (nothing changed yet): this tick staged
                 pass
         return self._staged(verdict, flags, view, arrived)
-
-    def _staged(self, verdict: StateVerdict, flags: int, view: ObstacleView, arrived: bool) -> ControlOutput:
-        """The tick after the obstacle stage, each stage its own call (the readable reference of the fused path)."""
-        assert verdict.state is not None
-        ref = self.dmp.reference
-        t = verdict.state.t
-        # 3. Model update (§2.6).
-        kin = self.robot.update(verdict.state.q, verdict.state.dq)
-        self._g_hold = kin.g
-        # 4. Tracking errors of the DMP coupling (§4.1).
-        e_p = kin.p - ref.y
-        de_p = kin.twist[:3] - ref.dy
-        flags |= view.flags
-        pause = view.pause
-        # 5. Avoidance (eqs. 6, 11-14; §6).
-        signal = None
-        if self.avoidance is not None:
-            try:
-                signal = self.avoidance.evaluate(kin, view.obstacles)
-            except Exception as exc:  # arrays the check could not judge (an unvalidated Obstacles.trusted)
-                flags |= self._reject(t, f"avoidance rejected the arrays: {type(exc).__name__}", arrived) | _PAUSED
-                pause = True
-        dq_obs, v_obs = self._zero, self._zero6
-        if signal is not None:
-            if signal.dropped:
-                flags |= _DROPPED
-            if all_finite2(signal.dq_obs, signal.v_obs):
-                dq_obs, v_obs = signal.dq_obs, signal.v_obs
-            else:  # never reached with bounded rows; if geometry fails, drop the observation, not the robot
-                flags |= self._reject(t, "non-finite avoidance signal", arrived) | _PAUSED
-                pause, signal = True, None
-        dq_null = dq_obs  # what the nullspace torque tracks: all of q_dot_obs (eq. 7), or the split's (§5.6)
-        if self.split is not None and signal is not None:
-            dq_null, v_obs = self.split.apply(kin.J, signal.dm_dq, dq_obs, v_obs)
-        # 6. Impedance (eq. 5, §4) + nullspace (eqs. 7-10, §5) + soft joint limits (§5.5) + velocity barrier (§7.8).
-        try:
-            imp = self.impedance.torque(kin, ref.y, ref.dy, ref.ddy, ref.Q_d, ref.w_d, ref.dw_d)
-        except np.linalg.LinAlgError as exc:  # ideal mode: a singular mass or task-inertia solve
-            flags |= self.safety.latch(f"impedance solve failed at t={t}: {exc}")
-            return self._hold(verdict, ref, flags)
-        if self.params.use_nullspace:
-            null = self.nullspace.torque(kin, dq_null)
-            tau_null, column = null.tau, null.column
-        else:
-            tau_null, column = self._zero_out, -1
-        if self._jl_margin > 0.0:
-            lo, hi = self.robot.position_limits
-            prm = self.params
-            n_active = joint_limit_torque(
-                kin.q, kin.dq, lo, hi, prm.joint_limit_margin, prm.joint_limit_stiffness, prm.joint_limit_damping,
-                self._tau_jl,
-            )  # fmt: skip
-            if n_active:
-                tau_null = tau_null + self._tau_jl
-        if self._dq_onset is not None and joint_velocity_barrier(
-            kin.dq, self._dq_onset, kin.M, self.params.velocity_limit_rate, self._tau_v
-        ):  # catalogue #11: brake a joint past the onset (§7.8); its e_p slows the DMP through eq. 4
-            tau_null = tau_null + self._tau_v
-        # 7. Safety shaping (§7.2): finite check, saturation, rate limit.
-        shaped = self.safety.limit(kin.g + imp.tau + tau_null)
-        flags |= shaped.flags
-        # 8. DMP step (eqs. 1-4, 15; §3.8) with this tick's goal, unless paused or faulted.
-        index = self.index
-        if callable(self.goals[index]):
-            goal, goal_p, dgoal_p, reason = self._goal_now(t)
-            if reason:
-                flags |= _GOAL_NONFINITE | self.safety.latch(reason)
-        else:
-            goal, goal_p, dgoal_p = self.dmp.goal_p, None, None
-        if not (pause or flags & _FAULT):
-            if self.steering is not None:
-                z = ref.dy * ref.time_scale  # τ ẏ: the scaled velocity the steering term turns
-                self.dmp.set_acceleration_coupling(steering_acceleration(ref.y, z, view.obstacles, self.steering))
-            e_tau = self._time_scaling_error(kin.q, kin.J, kin.M, e_p)
-            flags |= self._advance(t, kin.p, e_p, de_p, v_obs, goal, goal_p, dgoal_p, e_tau)
-        else:  # a paused DMP does not catch up the paused time when it resumes (_dmp_dt)
-            self._t_dmp = t
-        # 9. Output.
-        return ControlOutput(
-            t, shaped.tau, _frozen(kin.g.view()), imp.tau, tau_null, e_p, imp.e_o, kin.p, kin.Q, ref, signal, flags,
-            index, column, goal, self.obstacles_rejected,
-        )  # fmt: skip
-
-    # -- stages of the tick ----------------------------------------------------------------------
-    def _hold(self, verdict: StateVerdict, ref: Reference, flags: int) -> ControlOutput:
-        """No usable state this tick: repeat the last command, or hold (gravity + damping) once faulted.
-
-        With a sound measurement (``verdict.measured``) gravity is compensated at the current configuration (the
-        robot may sag or be moved by hand) and the current velocity is damped; otherwise gravity of the last good
-        configuration alone (docs/algorithm.md §7.4).
-        """
-        measured = verdict.measured
-        if measured is not None:
-            self._g_hold = self.robot.update(measured.q, measured.dq).g
-        elif self._g_hold is None:
-            self._g_hold = np.zeros(self.robot.dof)
-        else:  # the last good tick's g: its own array (the fused tick's is a slice of the buffer the next tick writes)
-            self._g_hold = self._g_hold.copy()
-        shaped = self.safety.hold(self._g_hold, measured.dq if measured is not None else None)
-        return ControlOutput(
-            verdict.t, shaped.tau, _frozen(self._g_hold.view()), self._zero_out, self._zero_out, self._nan3,
-            self._nan3, self._nan3, self._nan4, ref, None, flags | shaped.flags, self.index, -1, self.dmp.goal_p,
-            self.obstacles_rejected,
-        )  # fmt: skip
