@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -86,3 +89,22 @@ def test_only_the_explained_share_is_removed(robot, sign):
     out, done = _kernel(q, kin.J, kin.M, tau, lo, hi, sign * 0.5 * e_own)
     assert done == (sign > 0)
     np.testing.assert_allclose(out, 0.0 if sign > 0 else -0.5 * e_own, atol=TOL)
+
+
+def test_a_staged_controller_loads_the_kernel_when_it_is_built():
+    """Not at its first tick in a soft band, inside the loop (a fresh interpreter: nothing loaded before)."""
+    code = (
+        "import numpy as np\n"
+        "from pliant.control._discount import discounted_error\n"
+        "from pliant.control.controller import Controller\n"
+        "from pliant.dmp.synthetic import min_jerk_demo\n"
+        "from pliant.dmp.virtual import VirtualDMP\n"
+        "from pliant.robot.model import RobotModel\n"
+        "demo = min_jerk_demo(np.zeros(3), np.ones(3) * 0.1, duration=1.0)\n"
+        "Controller(RobotModel(), VirtualDMP.learn(demo), fused=True)\n"
+        "print(len(discounted_error.signatures), end=' ')\n"
+        "Controller(RobotModel(), VirtualDMP.learn(demo), fused=False)\n"
+        "print(len(discounted_error.signatures))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["0", "1"]  # a fused controller needs none (the fused kernel has it inside)

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
 
 from pliant.dmp.held import LAMBDA_INV_EPS
@@ -138,3 +139,12 @@ def _cholesky_lambda(J, work, at_x, at_l6, n):
             else:
                 work[at_l6 + i * 6 + j] = v / work[at_l6 + j * 6 + j]
     return True
+
+
+def load_discount_kernel(n: int) -> None:
+    """Call :func:`discounted_error` once on a dummy case for n joints, so that numba loads it from its cache (or
+    compiles it) now: a staged controller would otherwise do it at its first tick in a soft band, inside the loop
+    (~1 s on a cold cache; a real-time loop would lose its cycles)."""
+    z = np.zeros(n)
+    discounted_error(z, np.zeros((6, n)), np.eye(n), z, z - 1.0, z + 1.0, 0.1, np.ones(3), np.zeros(3),
+                     np.zeros(work_size(n)), np.zeros(3))  # fmt: skip

@@ -23,7 +23,7 @@ from pliant.avoidance.params import AvoidanceParams
 from pliant.avoidance.signal import AvoidanceField
 from pliant.avoidance.steering import SteeringParams
 from pliant.body.flags import SafetyFlag
-from pliant.control._discount import work_size
+from pliant.control._discount import load_discount_kernel, work_size
 from pliant.control.fused import FusedTick, Unfused, unsupported
 from pliant.control.impedance import ImpedanceLaw
 from pliant.control.nullspace import NullspaceDamping
@@ -159,6 +159,8 @@ class Controller(StagedTick):
         #: Why the ticks run staged (``""``: fused).
         self.fused_off_reason = unsupported(self) if fused else "fused=False"
         self._fused = FusedTick(self) if not self.fused_off_reason else None
+        if self._fused is None:  # staged: load (or compile) the discount's kernel now, not at the first banded tick
+            load_discount_kernel(robot.dof)
 
     @staticmethod
     def _fixed_goal(index: int, goal: ArrayLike | MovingGoal | None) -> FloatArray | MovingGoal | None:
