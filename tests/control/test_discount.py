@@ -108,3 +108,43 @@ def test_a_staged_controller_loads_the_kernel_when_it_is_built():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.split() == ["0", "1"]  # a fused controller needs none (the fused kernel has it inside)
+
+
+def _joint4_case(robot, depth: float) -> tuple[np.ndarray, object, np.ndarray, np.ndarray]:
+    """q with joint 4 ``depth`` [rad] into its soft band from the lower limit (beyond it when depth > MARGIN), its
+    kinematics, a limit torque on joint 4 pushing back, and the offset that torque explains in full."""
+    lo, _ = robot.position_limits
+    q = np.array([0.2, 0.6, -0.3, lo[3] + MARGIN - depth, 0.4, 1.0, 0.1])
+    kin = robot.update(q, np.zeros(robot.dof))
+    tau = np.zeros(robot.dof)
+    tau[3] = 200.0 * 0.07
+    return q, kin, tau, own_error(kin.J, kin.M, tau, K_P[:3])
+
+
+@pytest.mark.parametrize(
+    ("along", "expected"),
+    [(2.5, 1.5), (1.0, 0.0), (0.4, 0.0), (-1.2, -1.2)],
+    ids=["beyond the offset: the rest kept", "the offset: all explained", "not yet settled: nothing added",
+         "against the torque: kept whole"],
+)  # fmt: skip
+def test_the_kernel_removes_only_the_explained_share(robot, along, expected):
+    """e_p = along · e_own (+ a perpendicular push, always kept): at most ‖e_own‖ of it goes, and only along e_own."""
+    lo, hi = robot.position_limits
+    q, kin, tau, e_own = _joint4_case(robot, 0.07)  # the band's outer half: the whole torque counts
+    side = np.cross(e_own, [0.0, 0.0, 1.0])
+    side *= 0.03 / np.linalg.norm(side)
+    out, _ = _kernel(q, kin.J, kin.M, tau, lo, hi, along * e_own + side)
+    np.testing.assert_allclose(out, expected * e_own + side, rtol=0, atol=TOL)
+
+
+@pytest.mark.parametrize(("depth", "share"), [(0.05, 1.0), (0.1125, 0.5), (0.15, 0.0), (0.16, 0.0), (0.4, 0.0)])
+def test_the_kernel_fades_the_discount_to_nothing_at_and_beyond_the_limit(robot, depth, share):
+    """All of the torque counts in the band's outer half, half of it 3/4 of the way in, none at the limit or past it
+    (a push into the limit must then stop the reference: it is kept whole)."""
+    lo, hi = robot.position_limits
+    q, kin, tau, e_own = _joint4_case(robot, depth)
+    out, _ = _kernel(q, kin.J, kin.M, tau, lo, hi, 2.0 * e_own)
+    np.testing.assert_allclose(out, (2.0 - share) * e_own, rtol=0, atol=TOL)
+    push = -0.05 * e_own / np.linalg.norm(e_own)  # into the limit, against its torque
+    out, _ = _kernel(q, kin.J, kin.M, tau, lo, hi, push)
+    np.testing.assert_array_equal(out, push)

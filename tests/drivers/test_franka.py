@@ -45,48 +45,6 @@ def fr3() -> RobotModel:
     return RobotModel("fr3")
 
 
-#: Robot time over wall time that franka-sim must keep under a client that only reads and sends gravity, for the
-#: tests that run a torque motion (every one of them relies on libfranka's 1 kHz: lost cycles end a motion in a
-#: communication reflex; docs/decisions.md, "The driver tests need a host that runs franka-sim in real time"): a
-#: robot's control PC keeps 1.0; a slow shared host may not, whatever the client does.
-MIN_SIM_SPEED = 0.95
-
-
-@pytest.fixture(scope="module")
-def sim_speed(sim_env, fr3) -> tuple[float, str]:
-    """(robot time / wall time, what was measured) of 2000 gravity-only cycles through FrankaDriver, on a server of
-    its own at the tests' priorities."""
-    server = sim_env.server(enforce=True).start()
-    try:
-        with FrankaDriver(server.host, fr3, realtime=CLIENT_PRIORITY) as driver:
-            driver.connect()
-            driver.start()
-            first = last = None
-            for _ in range(2000):
-                s = driver.read()
-                if s is None:
-                    break
-                first = s.t if first is None else first
-                last = s.t
-                driver.send(driver.gravity)
-            st = driver.stats
-    finally:
-        server.stop()
-    wall = st.last_wall - st.first_wall
-    speed = (last - first) / wall if first is not None and last is not None and wall > 0.0 else 0.0
-    return speed, f"{st.cycles} cycles at {st.rate_hz:.0f} Hz, the simulator at {speed:.2f}x real time"
-
-
-@pytest.fixture
-def real_time_host(sim_speed) -> None:
-    """Skip, saying what was measured, where franka-sim cannot keep real time (a 1 kHz requirement says nothing)."""
-    speed, what = sim_speed
-    if speed < MIN_SIM_SPEED:
-        pytest.skip(
-            f"franka-sim does not keep real time on this host with a gravity-only client ({what} < {MIN_SIM_SPEED})"
-        )
-
-
 def reach_task(folder: Path, fr3: RobotModel, duration: float = 7.0) -> Path:
     """A scenario YAML: a 5 s minimum-jerk reach of the flange +12 cm along y from SIM_Q0 (orientation held) and a
     sphere (r = 5 cm) on a conveyor along -x at 0.25 m/s that crosses under the path's midpoint at t = 2.5 s, 16 cm

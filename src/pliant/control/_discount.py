@@ -8,6 +8,8 @@ compiled call when a soft joint limit acts (S1 spends most of its run in a joint
 The two solves are Cholesky factorisations, not held.py's LU: ``M`` and ``J M⁻¹ Jᵀ + ε I`` are symmetric positive
 definite, and a factorisation that fails (a non-finite or indefinite matrix) keeps ``e_p`` whole, as a failed
 solve does there (the conservative side: nothing is explained). No allocation: the work buffer is the caller's.
+numba checks a cached kernel against its own file only: after editing this file in an editable install, the fused
+kernel that inlines it runs the old code until ``pliant warmup --rebuild``.
 """
 
 from __future__ import annotations
@@ -83,6 +85,8 @@ def discounted_error(q, J, M, tau_jl, lower, upper, margin, kp, e_p, work, e_tau
     for r in range(3):
         e_tau[r] = e_p[r]
     if not (kp[0] > 0.0 and kp[1] > 0.0 and kp[2] > 0.0):  # no spring to balance anything with
+        return False
+    if not margin > 0.0:  # no soft band (the callers never ask then)
         return False
     at_x, at_l6 = n * n, n * n + 6 * n
     at_f, at_tau = at_l6 + 36, at_l6 + 42

@@ -34,8 +34,7 @@ from pliant.robot._kernels import chain_kinematics, rotation_to_quaternion
 CLIPPED, RATE_LIMITED, TORQUE_NONFINITE = 1, 2, 4  # shape_torque's bits
 AVOID_NONFINITE = 8  # the avoidance signal was not finite: dropped (q_dot_obs = 0), the DMP not stepped
 JL_ACTIVE = 16  # a soft joint-limit torque acts this tick
-STEPPED = 32  # the DMP was stepped
-DISCOUNTED = 64  # stepped with the own-torque discount: a share of e_p set no time scaling (§3.9)
+STEPPED = 32  # the DMP was stepped (while JL_ACTIVE, with the own-torque discount of §3.9)
 DMP_SHIFT = 8  # dmp_step's return code, shifted
 
 # ---- the scalar outputs (the first slots of the buffer) --------------------------------------------------
@@ -74,7 +73,8 @@ def fused_tick(q, dq, M, g, chain, kin, avoid, obstacles, impedance, null, limit
         null: (use, d_n, unit_basis, Z, dq_null, minors) — ``dq_null`` receives q_dot_obs (eq. 7), ``minors``
             (6, 6) is the null vector's scratch.
         limits: (margin, lower, upper, stiffness, damping, tau_jl, discount, onset, use_onset, rate, tau_v,
-            held): ``held`` the own-torque discount's work buffer, its last 3 slots the e_tau of the tick.
+            held): ``held`` the own-torque discount's work buffer, its last 3 slots the e_tau of the last tick
+            that took the discount.
         safety: (tau_max, last, has_last, max_step).
         dmp: (step, st, cfg, mw, goal, dgoal, ddgoal, dt, goal_flags): ``step`` False when the DMP is paused or the
             controller faulted.
@@ -182,8 +182,7 @@ def fused_tick(q, dq, M, g, chain, kin, avoid, obstacles, impedance, null, limit
     if discount and bits & JL_ACTIVE:
         w = held.shape[0] - 3
         e_tau = held[w:]
-        if discounted_error(q, J, M, tau_jl, lower, upper, margin, K, e[0:3], held[:w], e_tau):
-            bits |= DISCOUNTED
+        discounted_error(q, J, M, tau_jl, lower, upper, margin, K, e[0:3], held[:w], e_tau)
     code = D.dmp_step(st, cfg, mw, e[0:3], de_p, e_tau, de_p, v_obs, goal, dgoal, ddgoal, dt, goal_flags)
     return bits | STEPPED | (code << DMP_SHIFT)
 
