@@ -1,9 +1,10 @@
 """numba kernel of the own-torque discount: the error that sets the DMP's time scaling (docs/algorithm.md §3.9).
 
 Private module. :func:`discounted_error` is the compiled form of :mod:`pliant.dmp.held`'s ``explained_torque``,
-``own_error`` and ``time_scaling_error`` (the readable reference; tests hold the two together to 1e-12). Both the
-fused tick and the staged path call it, so the two paths stay bit-identical, and the tick no longer leaves the
-compiled call when a soft joint limit acts (S1 spends most of its run in a joint's band).
+``own_error`` and ``time_scaling_error`` (the readable reference; tests hold the two together to 1e-12 m away
+from singular configurations). Both the fused tick and the staged path call it, so the two paths stay
+bit-identical, and the tick no longer leaves the compiled call when a soft joint limit acts (8 % of S1's ticks;
+such a tick cost ~4× a plain one before).
 
 The two solves are Cholesky factorisations, not held.py's LU: ``M`` and ``J M⁻¹ Jᵀ + ε I`` are symmetric positive
 definite, and a factorisation that fails (a non-finite or indefinite matrix) keeps ``e_p`` whole, as a failed
