@@ -1,8 +1,8 @@
 """The whole control scheme of the paper's Fig. 1, one tick at a time (hardware-agnostic, no MuJoCo).
 
 The task's movements and goals are :mod:`pliant.control.task`, the obstacle intake :mod:`pliant.control.intake`, the
-staged tick and the hold :mod:`pliant.control.staged` (the controller's three base classes); the tick's order and
-the fused call are here.
+staged tick and the hold :mod:`pliant.control.staged` (the controller's base class, itself on the other two); the
+tick's order and the fused call are here.
 
 Each stage returns what it computed as a value (the safety layer's verdicts and shaped torque, the impedance's and
 the nullspace's records); the controller combines them top to bottom and keeps only its own state (the task
