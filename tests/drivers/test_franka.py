@@ -292,12 +292,14 @@ _CLI_WITH_STACK_DUMPS = (
 @pytest.mark.usefixtures("real_time_host")
 def test_ctrl_c_ends_pliant_drive_cleanly(franka_sim_server, fr3, tmp_path):
     """SIGINT mid-task: the motion ends with motion_finished (the robot is back in Idle, not in Reflex), the summary
-    line says so, exit code 130, no traceback."""
+    line says so, exit code 130, no traceback; also when the process was started with SIGINT ignored, as a shell
+    starts a background job (pliant drive restores the handler: without it the signal was lost, docs/decisions.md)."""
     task = reach_task(tmp_path, fr3)
     cmd = [sys.executable, "-c", _CLI_WITH_STACK_DUMPS, "drive", "--robot", "fr3", "--host", franka_sim_server.host]
     cmd += [str(task)]
     cmd += ["--duration", "60", "--rt-priority", str(CLIENT_PRIORITY)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    ignore_sigint = lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)  # noqa: E731 - a background job's start
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=ignore_sigint)
     try:
         assert proc.stderr is not None
         started = proc.stderr.readline()  # "pliant drive: ... running for 60 s (Ctrl-C stops)"

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
 from pathlib import Path
 
@@ -116,6 +117,9 @@ def _cmd_drive(args: argparse.Namespace) -> int:
     driver = FrankaDriver(
         args.host, setup.robot, safety=safety, hold_damping=safety.params.hold_damping, realtime=args.rt_priority
     )
+    # Ctrl-C (SIGINT) ends the motion cleanly, also when a shell started this process in the background: it then
+    # inherits SIGINT ignored, Python keeps that, and a `kill -INT` would be lost while the robot moves on.
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     try:
         driver.connect()  # an unreachable robot: ConfigError naming the host
         duration = args.duration if args.duration is not None else config.duration
