@@ -92,22 +92,35 @@ def test_only_the_explained_share_is_removed(robot, sign):
 
 
 def test_a_staged_controller_loads_the_kernel_when_it_is_built():
-    """Not at its first tick in a soft band, inside the loop (a fresh interpreter: nothing loaded before)."""
+    """Not at its first tick in a soft band, inside the loop: building it loads the signature its ticks use (a fresh
+    interpreter: nothing loaded before; numba types read-only limits apart from writable ones)."""
     code = (
         "import numpy as np\n"
         "from pliant.control._discount import discounted_error\n"
         "from pliant.control.controller import Controller\n"
+        "from pliant.control.state import RobotState\n"
         "from pliant.dmp.synthetic import min_jerk_demo\n"
         "from pliant.dmp.virtual import VirtualDMP\n"
+        "from pliant.robot.description import Q_START\n"
         "from pliant.robot.model import RobotModel\n"
-        "demo = min_jerk_demo(np.zeros(3), np.ones(3) * 0.1, duration=1.0)\n"
-        "Controller(RobotModel(), VirtualDMP.learn(demo), fused=True)\n"
+        "robot = RobotModel()\n"
+        "p = robot.update(Q_START, np.zeros(7)).p\n"
+        "demo = min_jerk_demo(p, p + 0.1, duration=1.0)\n"
+        "Controller(robot, VirtualDMP.learn(demo), fused=True)\n"
         "print(len(discounted_error.signatures), end=' ')\n"
-        "Controller(RobotModel(), VirtualDMP.learn(demo), fused=False)\n"
+        "ctrl = Controller(robot, VirtualDMP.learn(demo), fused=False)\n"
+        "print(len(discounted_error.signatures), end=' ')\n"
+        "q = Q_START.copy()\n"
+        "q[3] = robot.position_limits[0][3] + 0.08\n"
+        "ctrl.reset(RobotState(0.0, q, np.zeros(7)))\n"
+        "for k in range(1, 4):\n"
+        "    ctrl.step(RobotState(k * 1e-3, q, np.zeros(7)))\n"
+        "assert ctrl._tau_jl.any()\n"
         "print(len(discounted_error.signatures))\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
-    assert out.split() == ["0", "1"]  # a fused controller needs none (the fused kernel has it inside)
+    # a fused controller needs none (the fused kernel has it inside); the banded ticks compile nothing more
+    assert out.split() == ["0", "1", "1"]
 
 
 def _joint4_case(robot, depth: float) -> tuple[np.ndarray, object, np.ndarray, np.ndarray]:

@@ -20,6 +20,7 @@ import math
 import numpy as np
 from numba import njit
 
+from pliant._types import FloatArray
 from pliant.dmp.held import LAMBDA_INV_EPS
 
 
@@ -146,10 +147,13 @@ def _cholesky_lambda(J, work, at_x, at_l6, n):
     return True
 
 
-def load_discount_kernel(n: int) -> None:
-    """Call :func:`discounted_error` once on a dummy case for n joints, so that numba loads it from its cache (or
-    compiles it) now: a staged controller would otherwise do it at its first tick in a soft band, inside the loop
-    (~1 s on a cold cache; a real-time loop would lose its cycles)."""
+def load_discount_kernel(lower: FloatArray, upper: FloatArray, kp: FloatArray) -> None:
+    """Call :func:`discounted_error` once on a dummy state with the caller's own position limits and stiffness, so
+    that numba loads (or compiles) now the signature the caller's ticks will use: a staged controller would
+    otherwise do it at its first tick in a soft band, inside the loop (~1 s on a cold cache; a real-time loop would
+    lose its cycles). The limits and gains are passed as they are, because numba types a read-only array apart from
+    a writable one."""
+    n = lower.shape[0]
     z = np.zeros(n)
-    discounted_error(z, np.zeros((6, n)), np.eye(n), z, z - 1.0, z + 1.0, 0.1, np.ones(3), np.zeros(3),
-                     np.zeros(work_size(n)), np.zeros(3))  # fmt: skip
+    discounted_error(z, np.zeros((6, n)), np.eye(n), z, lower, upper, 0.1, kp, np.zeros(3), np.zeros(work_size(n)),
+                     np.zeros(3))  # fmt: skip

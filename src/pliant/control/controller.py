@@ -160,7 +160,7 @@ class Controller(StagedTick):
         self.fused_off_reason = unsupported(self) if fused else "fused=False"
         self._fused = FusedTick(self) if not self.fused_off_reason else None
         if self._fused is None:  # staged: load (or compile) the discount's kernel now, not at the first banded tick
-            load_discount_kernel(robot.dof)
+            load_discount_kernel(*robot.position_limits, self._params.stiffness)  # the arrays its ticks pass
 
     @staticmethod
     def _fixed_goal(index: int, goal: ArrayLike | MovingGoal | None) -> FloatArray | MovingGoal | None:
